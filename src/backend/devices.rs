@@ -289,8 +289,8 @@ pub enum DeviceError {
         /// How far into it (mm).
         depth_mm: f64,
     },
-    /// No reply in time.
-    #[error("no reply to {what} after {after_s:.2} s")]
+    /// No reply in time. `what` ends with the port, so the message names it last.
+    #[error("no reply after {after_s:.2} s to {what}")]
     Timeout {
         /// The request.
         what: String,
@@ -300,6 +300,14 @@ pub enum DeviceError {
     /// The link to the device is gone.
     #[error("device disconnected: {port}")]
     Disconnected {
+        /// The port or device name.
+        port: String,
+    },
+    /// The line cannot be opened (no such port, busy, permissions).
+    #[error("cannot open the line ({reason}): {port}")]
+    Unavailable {
+        /// Why, as the operating system says.
+        reason: String,
         /// The port or device name.
         port: String,
     },
@@ -356,6 +364,7 @@ impl DeviceError {
                 | Self::EStop
                 | Self::Fault(_)
                 | Self::Disconnected { .. }
+                | Self::Unavailable { .. }
                 | Self::Timeout { .. }
                 | Self::Collision { .. }
         )

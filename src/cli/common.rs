@@ -1,20 +1,29 @@
 //! What the headless subcommands share: opening a cell from `--scenario` (the
 //! built-in simulator on virtual time) or `--port` (a real controller, or
 //! `seampilot sim-device`), and loading scenarios.
+//!
+//! With `--port`, a `--scenario` given as well is read as the *description*
+//! of the hardware cell: its robot model, safety limits, assumed tools and
+//! layout hints (start poses). Nothing of its truth or noise is used. Without
+//! it the cell is an RX90 with the default limits, both tools at the flange
+//! and no start poses.
 
 use std::path::Path;
 
 use anyhow::Context;
 use clap::Args;
 
-use crate::backend::Cell;
+use crate::backend::serial::{SerialConfig, open_serial_cell};
+use crate::backend::{Cell, StopSignal};
 use crate::sim::{Scenario, SimCell, TimeMode};
 
 /// Which cell a subcommand runs on.
 #[derive(Debug, Clone, Args)]
 pub struct CellArgs {
-    /// Scenario file, or the name of a shipped one (paper, helix): the built-in simulator.
-    #[arg(long, conflicts_with = "port", required_unless_present = "port")]
+    /// Scenario file, or the name of a shipped one (paper, helix): the built-in
+    /// simulator. With `--port`: the hardware cell's description (robot model,
+    /// safety limits, assumed tools, start poses), no truth.
+    #[arg(long, required_unless_present = "port")]
     pub scenario: Option<String>,
     /// Serial port of the robot controller (the real cell, or `seampilot sim-device`).
     #[arg(long)]
@@ -23,8 +32,11 @@ pub struct CellArgs {
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
     /// Serial port of the beam analyzer, if it has its own line.
-    #[arg(long)]
+    #[arg(long, requires = "port")]
     pub analyzer_port: Option<String>,
+    /// Baud rate of the beam analyzer's line.
+    #[arg(long, default_value_t = 115_200)]
+    pub analyzer_baud: u32,
     /// Override the scenario's seed (simulator only).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -42,15 +54,26 @@ impl CellArgs {
     /// Open the cell these arguments name.
     pub fn open(&self) -> anyhow::Result<OpenedCell> {
         match (&self.scenario, &self.port) {
-            (Some(s), _) => {
+            (description, Some(port)) => {
+                if self.seed.is_some() {
+                    anyhow::bail!("--seed applies to the simulator only, not with --port");
+                }
+                let mut cfg = match description {
+                    Some(s) => crate::sim::device::serial_config(port, &load_scenario(s)?),
+                    None => SerialConfig::new(port),
+                };
+                cfg.baud = self.baud;
+                cfg.analyzer_port.clone_from(&self.analyzer_port);
+                cfg.analyzer_baud = self.analyzer_baud;
+                let cell = open_serial_cell(&cfg, StopSignal::new())?;
+                Ok(OpenedCell { cell, sim: None })
+            }
+            (Some(s), None) => {
                 let sim = open_sim(s, self.seed)?;
                 Ok(OpenedCell {
                     cell: sim.cell(),
                     sim: Some(sim),
                 })
-            }
-            (None, Some(port)) => {
-                anyhow::bail!("serial cells are not available in this build yet (port {port})")
             }
             (None, None) => anyhow::bail!("give --scenario FILE or --port DEVICE"),
         }

@@ -7,6 +7,7 @@ pub mod common;
 mod loc;
 mod monte_carlo;
 mod sense;
+mod sim_device;
 mod teach;
 
 use std::process::ExitCode;
@@ -33,6 +34,8 @@ pub enum Command {
     Sense(sense::SenseArgs),
     /// Many seeded runs of a procedure: empirical against predicted spread.
     MonteCarlo(monte_carlo::McArgs),
+    /// Serve the simulated controller on a pseudo-terminal (prints `device: /dev/pts/N`).
+    SimDevice(sim_device::SimDeviceArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -59,5 +62,6 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Ik(a) => loc::run_ik(&a),
         Command::Sense(a) => sense::run(&a),
         Command::MonteCarlo(a) => monte_carlo::run(&a),
+        Command::SimDevice(a) => sim_device::run(&a),
     }
 }

@@ -1,0 +1,831 @@
+//! The PC's end of the controller line, shared by the robot, sensor and laser
+//! drivers. A reader thread routes every line: replies to the request with
+//! the same sequence number, motion ends to the waiting `move_to`, sensor
+//! samples into a small buffer, status events into the cached status. A
+//! heartbeat thread sends `HB` every period and watches the cell's
+//! [`StopSignal`] every couple of milliseconds, so STOP goes out at once
+//! whatever the backend is doing. When the line fails (end of stream, an I/O
+//! error) the reader reconnects with capped exponential backoff and
+//! re-runs the handshake.
+
+use std::collections::{HashMap, VecDeque};
+use std::io::{self, Read, Write};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
+use std::thread;
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use super::protocol::{
+    self, Frame, Incoming, InfoReply, LineReader, MotionOutcome, PROTOCOL_VERSION, ReplyBody,
+    Request, Sample, code, encode_line,
+};
+use crate::backend::cell::{Clock, StopSignal};
+use crate::backend::devices::{DeviceError, RobotStatus};
+
+/// A byte stream split into its two directions.
+pub type Halves = (Box<dyn Read + Send>, Box<dyn Write + Send>);
+
+/// Opens (and re-opens) a line: a serial port, a pseudo-terminal, or an
+/// in-process pipe in tests.
+pub trait Connector: Send {
+    /// The port's name, for error messages.
+    fn port(&self) -> &str;
+
+    /// Open the line.
+    ///
+    /// # Errors
+    /// The port cannot be opened.
+    fn connect(&mut self) -> io::Result<Halves>;
+}
+
+/// A serial port (or a pty's slave device) by path, 8N1.
+#[derive(Debug, Clone)]
+pub struct PortConnector {
+    path: String,
+    baud: u32,
+}
+
+impl PortConnector {
+    /// The port at `path` at `baud` bits per second.
+    #[must_use]
+    pub fn new(path: &str, baud: u32) -> Self {
+        Self {
+            path: path.to_owned(),
+            baud,
+        }
+    }
+}
+
+/// How long the reader blocks before it looks at the shutdown flag.
+const READ_POLL: Duration = Duration::from_millis(20);
+/// How long a write may wait for room in the port's buffer.
+const WRITE_TIMEOUT: Duration = Duration::from_millis(500);
+
+impl Connector for PortConnector {
+    fn port(&self) -> &str {
+        &self.path
+    }
+
+    fn connect(&mut self) -> io::Result<Halves> {
+        use serialport::SerialPort as _;
+        let reader = serialport::new(&self.path, self.baud)
+            .timeout(READ_POLL)
+            .open_native()
+            .map_err(io::Error::from)?;
+        let mut writer = reader.try_clone_native().map_err(io::Error::from)?;
+        writer.set_timeout(WRITE_TIMEOUT).map_err(io::Error::from)?;
+        // Whatever waited in the buffers belongs to an earlier session.
+        reader
+            .clear(serialport::ClearBuffer::All)
+            .map_err(io::Error::from)?;
+        Ok((Box::new(reader), Box::new(writer)))
+    }
+}
+
+/// Timeouts, retries and periods of the controller line.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LinkTimings {
+    /// Wait this long for a reply (s).
+    pub reply_timeout_s: f64,
+    /// Extra attempts of an idempotent request after a timeout.
+    pub retries: u32,
+    /// Period of the PC's heartbeat (s); the controller stops motion after
+    /// its watchdog time without a line from the PC.
+    pub heartbeat_period_s: f64,
+    /// Ask `LAST` when a running motion has sent no event for this long (s).
+    pub motion_poll_s: f64,
+    /// After STOP, wait this long for the motion's end (s).
+    pub stop_timeout_s: f64,
+    /// Wait this long for a sensor sample (s).
+    pub sample_timeout_s: f64,
+    /// Samples kept for `read` (the oldest goes when it is full).
+    pub sample_buffer: usize,
+    /// Sensor stream rate requested at connect (Hz); `None`: the sensor's rate.
+    pub stream_rate_hz: Option<f64>,
+    /// First delay before a reconnect attempt (s); it doubles per failure.
+    pub reconnect_initial_s: f64,
+    /// The cap of the reconnect delay (s).
+    pub reconnect_max_s: f64,
+    /// How often waits look at the STOP signal (s).
+    pub stop_poll_s: f64,
+}
+
+impl Default for LinkTimings {
+    fn default() -> Self {
+        Self {
+            reply_timeout_s: 0.3,
+            retries: 2,
+            heartbeat_period_s: 0.1,
+            motion_poll_s: 0.5,
+            stop_timeout_s: 2.0,
+            sample_timeout_s: 0.25,
+            sample_buffer: 8,
+            stream_rate_hz: None,
+            reconnect_initial_s: 0.05,
+            reconnect_max_s: 2.0,
+            stop_poll_s: 0.002,
+        }
+    }
+}
+
+fn secs(s: f64) -> Duration {
+    Duration::from_secs_f64(s.clamp(0.0, 3600.0))
+}
+
+/// What happened on the line so far.
+#[derive(Debug, Default)]
+pub struct LinkStats {
+    lines_in: AtomicU64,
+    lines_out: AtomicU64,
+    bad_lines: AtomicU64,
+    malformed: AtomicU64,
+    overlong: AtomicU64,
+    stale_replies: AtomicU64,
+    timeouts: AtomicU64,
+    retries: AtomicU64,
+    samples: AtomicU64,
+    sample_gaps: AtomicU64,
+    samples_overflowed: AtomicU64,
+    samples_flushed: AtomicU64,
+    heartbeats_missed: AtomicU64,
+    stops_sent: AtomicU64,
+    unclaimed_motion_ends: AtomicU64,
+    disconnects: AtomicU64,
+    reconnects: AtomicU64,
+    reconnect_attempts: AtomicU64,
+}
+
+/// A snapshot of [`LinkStats`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LinkCounters {
+    /// Lines received.
+    pub lines_in: u64,
+    /// Lines sent.
+    pub lines_out: u64,
+    /// Lines with a bad CRC, bad bytes or no checksum (discarded).
+    pub bad_lines: u64,
+    /// Lines with a good CRC that did not parse (discarded).
+    pub malformed: u64,
+    /// Over-long lines (discarded).
+    pub overlong: u64,
+    /// Replies with no request waiting (late, or a sequence mismatch).
+    pub stale_replies: u64,
+    /// Requests that got no reply in time.
+    pub timeouts: u64,
+    /// Idempotent requests sent again.
+    pub retries: u64,
+    /// Sensor samples received.
+    pub samples: u64,
+    /// Samples missing from the controller's counter (lost on the line).
+    pub sample_gaps: u64,
+    /// Samples dropped because nobody read them (the buffer was full).
+    pub samples_overflowed: u64,
+    /// Samples discarded at a motion's end (taken before standstill).
+    pub samples_flushed: u64,
+    /// Heartbeats without a reply.
+    pub heartbeats_missed: u64,
+    /// STOP lines sent.
+    pub stops_sent: u64,
+    /// Motion ends nobody waited for.
+    pub unclaimed_motion_ends: u64,
+    /// Times the line failed.
+    pub disconnects: u64,
+    /// Times it was opened again.
+    pub reconnects: u64,
+    /// Attempts to open it again.
+    pub reconnect_attempts: u64,
+}
+
+impl LinkStats {
+    fn bump(counter: &AtomicU64) {
+        counter.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// One more request without a reply.
+    pub(super) fn count_timeout(&self) {
+        Self::bump(&self.timeouts);
+    }
+
+    /// The counters now.
+    #[must_use]
+    pub fn snapshot(&self) -> LinkCounters {
+        let g = |c: &AtomicU64| c.load(Ordering::Relaxed);
+        LinkCounters {
+            lines_in: g(&self.lines_in),
+            lines_out: g(&self.lines_out),
+            bad_lines: g(&self.bad_lines),
+            malformed: g(&self.malformed),
+            overlong: g(&self.overlong),
+            stale_replies: g(&self.stale_replies),
+            timeouts: g(&self.timeouts),
+            retries: g(&self.retries),
+            samples: g(&self.samples),
+            sample_gaps: g(&self.sample_gaps),
+            samples_overflowed: g(&self.samples_overflowed),
+            samples_flushed: g(&self.samples_flushed),
+            heartbeats_missed: g(&self.heartbeats_missed),
+            stops_sent: g(&self.stops_sent),
+            unclaimed_motion_ends: g(&self.unclaimed_motion_ends),
+            disconnects: g(&self.disconnects),
+            reconnects: g(&self.reconnects),
+            reconnect_attempts: g(&self.reconnect_attempts),
+        }
+    }
+}
+
+/// Who waits for a reply.
+enum Waiter {
+    /// A request in progress.
+    Reply(mpsc::Sender<Answer>),
+    /// A heartbeat: its reply refreshes the status.
+    Heartbeat,
+    /// A fire-and-forget STOP.
+    Ignore,
+}
+
+/// What a waiting request receives.
+pub(super) enum Answer {
+    /// The reply.
+    Body(ReplyBody),
+    /// The line failed while waiting.
+    Down,
+}
+
+/// What a waiting motion receives.
+pub(super) enum MotionEvent {
+    /// The motion's end.
+    End(MotionOutcome),
+    /// The line failed while waiting.
+    Down,
+}
+
+/// A received sample with its arrival time on the cell's clock.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Stamped {
+    pub sample: Sample,
+    pub t_s: f64,
+}
+
+#[derive(Default)]
+struct SampleQueue {
+    buf: VecDeque<Stamped>,
+    last_counter: Option<u8>,
+}
+
+pub(super) struct Shared {
+    pub port: String,
+    pub timings: LinkTimings,
+    pub clock: Arc<dyn Clock>,
+    pub stop: StopSignal,
+    pub stats: LinkStats,
+    writer: Mutex<Option<Box<dyn Write + Send>>>,
+    seq: Mutex<u16>,
+    waiters: Mutex<HashMap<u16, Waiter>>,
+    motions: Mutex<HashMap<u16, mpsc::Sender<MotionEvent>>>,
+    samples: Mutex<SampleQueue>,
+    samples_cv: Condvar,
+    status: Mutex<Option<RobotStatus>>,
+    info: Mutex<Option<InfoReply>>,
+    last_heartbeat: Mutex<Option<u16>>,
+    up: AtomicBool,
+    shutdown: AtomicBool,
+    resync: AtomicBool,
+    stop_sent: AtomicBool,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// A handle on the controller line; clones share it. When the last device
+/// handle is dropped the threads stop and the line is closed.
+#[derive(Clone)]
+pub struct Link {
+    pub(super) sh: Arc<Shared>,
+    _owner: Arc<Owner>,
+}
+
+impl std::fmt::Debug for Link {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Link")
+            .field("port", &self.sh.port)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Shuts the threads down when the last device handle goes.
+struct Owner(Arc<Shared>);
+
+impl Drop for Owner {
+    fn drop(&mut self) {
+        self.0.shutdown.store(true, Ordering::SeqCst);
+        // Closing our half tells an in-process peer that we are gone.
+        lock(&self.0.writer).take();
+        self.0.samples_cv.notify_all();
+    }
+}
+
+fn transient(e: &io::Error) -> bool {
+    matches!(
+        e.kind(),
+        io::ErrorKind::TimedOut | io::ErrorKind::WouldBlock | io::ErrorKind::Interrupted
+    )
+}
+
+impl Link {
+    /// Open the line through `connector`, start the reader and heartbeat
+    /// threads, and run the handshake (`HELLO`, `INFO`, `STATUS`, `STREAM`).
+    ///
+    /// # Errors
+    /// The port cannot be opened, or the controller does not answer the
+    /// handshake or speaks another protocol version.
+    pub fn open(
+        mut connector: Box<dyn Connector>,
+        timings: LinkTimings,
+        clock: Arc<dyn Clock>,
+        stop: StopSignal,
+    ) -> Result<Self, DeviceError> {
+        let port = connector.port().to_owned();
+        let (reader, writer) = connector.connect().map_err(|e| DeviceError::Unavailable {
+            reason: e.to_string(),
+            port: port.clone(),
+        })?;
+        let sh = Arc::new(Shared {
+            port: port.clone(),
+            timings,
+            clock,
+            stop,
+            stats: LinkStats::default(),
+            writer: Mutex::new(Some(writer)),
+            seq: Mutex::new(0),
+            waiters: Mutex::new(HashMap::new()),
+            motions: Mutex::new(HashMap::new()),
+            samples: Mutex::new(SampleQueue::default()),
+            samples_cv: Condvar::new(),
+            status: Mutex::new(None),
+            info: Mutex::new(None),
+            last_heartbeat: Mutex::new(None),
+            up: AtomicBool::new(true),
+            shutdown: AtomicBool::new(false),
+            resync: AtomicBool::new(false),
+            stop_sent: AtomicBool::new(false),
+        });
+        let link = Self {
+            sh: Arc::clone(&sh),
+            _owner: Arc::new(Owner(Arc::clone(&sh))),
+        };
+        let spawn_err = |e: io::Error| DeviceError::Unavailable {
+            reason: format!("cannot start a thread ({e})"),
+            port: port.clone(),
+        };
+        {
+            let sh = Arc::clone(&sh);
+            thread::Builder::new()
+                .name(format!("serial-reader {port}"))
+                .spawn(move || reader_loop(&sh, connector, reader))
+                .map_err(spawn_err)?;
+        }
+        {
+            let sh = Arc::clone(&sh);
+            thread::Builder::new()
+                .name(format!("serial-heartbeat {port}"))
+                .spawn(move || heartbeat_loop(&sh))
+                .map_err(spawn_err)?;
+        }
+        link.sh.handshake()?;
+        Ok(link)
+    }
+
+    /// The port's name.
+    #[must_use]
+    pub fn port(&self) -> &str {
+        &self.sh.port
+    }
+
+    /// The line's counters.
+    #[must_use]
+    pub fn counters(&self) -> LinkCounters {
+        self.sh.stats.snapshot()
+    }
+
+    /// Is the line open (not failed and waiting for a reconnect)?
+    #[must_use]
+    pub fn is_up(&self) -> bool {
+        self.sh.up.load(Ordering::SeqCst)
+    }
+
+    /// The controller's last reported status (heartbeat replies and `E`
+    /// events), without asking it.
+    #[must_use]
+    pub fn cached_status(&self) -> Option<RobotStatus> {
+        lock(&self.sh.status).clone()
+    }
+
+    /// The controller's `INFO` from the last handshake.
+    #[must_use]
+    pub fn info(&self) -> Option<InfoReply> {
+        *lock(&self.sh.info)
+    }
+}
+
+impl Shared {
+    pub(super) fn next_seq(&self) -> u16 {
+        let mut s = lock(&self.seq);
+        *s = if *s == u16::MAX { 1 } else { *s + 1 };
+        *s
+    }
+
+    /// Send one line now.
+    pub(super) fn send(&self, body: &str) -> Result<(), DeviceError> {
+        let line = encode_line(body)
+            .map_err(|e| DeviceError::Protocol(format!("cannot encode '{body}' ({e})")))?;
+        let mut w = lock(&self.writer);
+        let Some(w) = w.as_mut() else {
+            return Err(self.disconnected());
+        };
+        match w.write_all(&line).and_then(|()| w.flush()) {
+            Ok(()) => {
+                LinkStats::bump(&self.stats.lines_out);
+                Ok(())
+            }
+            Err(_) => Err(self.disconnected()),
+        }
+    }
+
+    pub(super) fn disconnected(&self) -> DeviceError {
+        DeviceError::Disconnected {
+            port: self.port.clone(),
+        }
+    }
+
+    pub(super) fn is_up(&self) -> bool {
+        self.up.load(Ordering::SeqCst) && !self.shutdown.load(Ordering::SeqCst)
+    }
+
+    /// Register a reply waiter for `seq`.
+    pub(super) fn expect_reply(&self, seq: u16) -> mpsc::Receiver<Answer> {
+        let (tx, rx) = mpsc::channel();
+        lock(&self.waiters).insert(seq, Waiter::Reply(tx));
+        rx
+    }
+
+    /// Forget the waiter for `seq` (after a timeout).
+    pub(super) fn forget_reply(&self, seq: u16) {
+        lock(&self.waiters).remove(&seq);
+    }
+
+    /// Register a motion waiter for `seq`.
+    pub(super) fn expect_motion(&self, seq: u16) -> mpsc::Receiver<MotionEvent> {
+        let (tx, rx) = mpsc::channel();
+        lock(&self.motions).insert(seq, tx);
+        rx
+    }
+
+    /// Forget the motion waiter for `seq`.
+    pub(super) fn forget_motion(&self, seq: u16) {
+        lock(&self.motions).remove(&seq);
+    }
+
+    /// One request: sent, and — if idempotent — sent again under a new
+    /// sequence number after each timeout, up to `retries` times. Returns the
+    /// fields after `OK`.
+    pub(super) fn request(&self, req: &Request) -> Result<String, DeviceError> {
+        let attempts = if req.is_idempotent() {
+            1 + self.timings.retries
+        } else {
+            1
+        };
+        let timeout = secs(self.timings.reply_timeout_s);
+        for attempt in 0..attempts {
+            if !self.is_up() {
+                return Err(self.disconnected());
+            }
+            if attempt > 0 {
+                LinkStats::bump(&self.stats.retries);
+            }
+            let seq = self.next_seq();
+            let body = req
+                .encode(seq)
+                .map_err(|e| DeviceError::Protocol(format!("{e} on {}", self.port)))?;
+            let rx = self.expect_reply(seq);
+            if let Err(e) = self.send(&body) {
+                self.forget_reply(seq);
+                return Err(e);
+            }
+            match rx.recv_timeout(timeout) {
+                Ok(Answer::Body(ReplyBody::Ok(fields))) => return Ok(fields),
+                Ok(Answer::Body(ReplyBody::Err { code, message })) => {
+                    return Err(self.remote(code, &message));
+                }
+                Ok(Answer::Down) | Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(self.disconnected());
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    self.forget_reply(seq);
+                    LinkStats::bump(&self.stats.timeouts);
+                }
+            }
+        }
+        Err(DeviceError::Timeout {
+            what: format!(
+                "{} ({attempts} attempt{}) on {}",
+                req.verb(),
+                if attempts == 1 { "" } else { "s" },
+                self.port
+            ),
+            after_s: f64::from(attempts) * self.timings.reply_timeout_s,
+        })
+    }
+
+    /// The device error for `ERR code message` (or a failed motion).
+    pub(super) fn remote(&self, code: u16, message: &str) -> DeviceError {
+        match code {
+            code::NOT_ENABLED => DeviceError::NotEnabled,
+            code::ESTOP => DeviceError::EStop,
+            code::STOPPED => DeviceError::Stopped,
+            code::FAULT => DeviceError::Fault(message.to_owned()),
+            code::HEARTBEAT => DeviceError::Fault(format!(
+                "the controller's heartbeat watchdog stopped the motion ({message})"
+            )),
+            code::LASER => DeviceError::Laser(message.to_owned()),
+            _ => DeviceError::Remote {
+                code,
+                message: format!("{message} on {}", self.port),
+            },
+        }
+    }
+
+    /// Send STOP once per raise of the STOP signal (whoever sees it first:
+    /// the heartbeat thread or a waiting `move_to`).
+    pub(super) fn stop_on_raise(&self) {
+        if !self.stop_sent.swap(true, Ordering::SeqCst) {
+            self.send_stop();
+        }
+    }
+
+    /// Send a STOP line now without waiting for its reply.
+    pub(super) fn send_stop(&self) {
+        let seq = self.next_seq();
+        lock(&self.waiters).insert(seq, Waiter::Ignore);
+        if self.send(&format!("{seq} STOP")).is_ok() {
+            LinkStats::bump(&self.stats.stops_sent);
+        } else {
+            self.forget_reply(seq);
+        }
+    }
+
+    /// The next sensor sample from the buffer, waiting up to `timeout`.
+    pub(super) fn next_sample(&self, timeout: Duration) -> Result<Stamped, DeviceError> {
+        let deadline = Instant::now() + timeout;
+        let mut q = lock(&self.samples);
+        loop {
+            if let Some(s) = q.buf.pop_front() {
+                return Ok(s);
+            }
+            if !self.is_up() {
+                return Err(self.disconnected());
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(DeviceError::Timeout {
+                    what: format!("a sensor sample on {}", self.port),
+                    after_s: timeout.as_secs_f64(),
+                });
+            }
+            q = self
+                .samples_cv
+                .wait_timeout(q, deadline - now)
+                .unwrap_or_else(PoisonError::into_inner)
+                .0;
+        }
+    }
+
+    /// `HELLO`, `INFO`, `STATUS`, `STREAM`: at open and after each reconnect.
+    fn handshake(&self) -> Result<(), DeviceError> {
+        let hello = self.request(&Request::Hello {
+            version: PROTOCOL_VERSION,
+        })?;
+        let version = hello.split(' ').next().unwrap_or("");
+        if version != PROTOCOL_VERSION.to_string() {
+            return Err(DeviceError::Protocol(format!(
+                "the controller speaks protocol version '{version}', this program {PROTOCOL_VERSION}, on {}",
+                self.port
+            )));
+        }
+        let info = InfoReply::decode(&self.request(&Request::Info)?)
+            .map_err(|e| DeviceError::Protocol(format!("INFO reply: {e} on {}", self.port)))?;
+        *lock(&self.info) = Some(info);
+        let status = protocol::parse_status(&self.request(&Request::Status)?)
+            .map_err(|e| DeviceError::Protocol(format!("STATUS reply: {e} on {}", self.port)))?;
+        *lock(&self.status) = Some(status);
+        let rate_hz = self.timings.stream_rate_hz.unwrap_or(info.rate_hz);
+        self.request(&Request::Stream { rate_hz })?;
+        Ok(())
+    }
+
+    /// Route one received line.
+    fn on_line(&self, raw: &[u8]) {
+        LinkStats::bump(&self.stats.lines_in);
+        let Ok(body) = protocol::decode_line(raw) else {
+            LinkStats::bump(&self.stats.bad_lines);
+            return;
+        };
+        let Ok(msg) = Incoming::decode(body) else {
+            LinkStats::bump(&self.stats.malformed);
+            return;
+        };
+        match msg {
+            Incoming::Reply { seq, body } => {
+                let waiter = lock(&self.waiters).remove(&seq);
+                match waiter {
+                    Some(Waiter::Reply(tx)) => {
+                        let _ = tx.send(Answer::Body(body));
+                    }
+                    Some(Waiter::Heartbeat) => {
+                        if let ReplyBody::Ok(fields) = body
+                            && let Ok(s) = protocol::parse_status(&fields)
+                        {
+                            *lock(&self.status) = Some(s);
+                        }
+                    }
+                    Some(Waiter::Ignore) => {}
+                    None => LinkStats::bump(&self.stats.stale_replies),
+                }
+            }
+            Incoming::Sample(sample) => self.push_sample(sample),
+            Incoming::MotionEnd { seq, outcome } => {
+                // Every sample after a motion's end was taken at standstill;
+                // the ones before it are of no use to anyone who waited.
+                {
+                    let mut q = lock(&self.samples);
+                    self.stats
+                        .samples_flushed
+                        .fetch_add(q.buf.len() as u64, Ordering::Relaxed);
+                    q.buf.clear();
+                }
+                let waiter = lock(&self.motions).remove(&seq);
+                match waiter {
+                    Some(tx) => {
+                        let _ = tx.send(MotionEvent::End(outcome));
+                    }
+                    None => LinkStats::bump(&self.stats.unclaimed_motion_ends),
+                }
+            }
+            Incoming::Status(s) => *lock(&self.status) = Some(s),
+        }
+    }
+
+    fn push_sample(&self, sample: Sample) {
+        LinkStats::bump(&self.stats.samples);
+        let t_s = self.clock.now_s();
+        let mut q = lock(&self.samples);
+        if let Some(last) = q.last_counter {
+            let gap = sample.counter.wrapping_sub(last).wrapping_sub(1);
+            self.stats
+                .sample_gaps
+                .fetch_add(u64::from(gap), Ordering::Relaxed);
+        }
+        q.last_counter = Some(sample.counter);
+        if q.buf.len() >= self.timings.sample_buffer.max(1) {
+            q.buf.pop_front();
+            LinkStats::bump(&self.stats.samples_overflowed);
+        }
+        q.buf.push_back(Stamped { sample, t_s });
+        drop(q);
+        self.samples_cv.notify_all();
+    }
+
+    /// The line failed: everyone waiting hears it now.
+    fn set_down(&self) {
+        if self.up.swap(false, Ordering::SeqCst) {
+            LinkStats::bump(&self.stats.disconnects);
+        }
+        lock(&self.writer).take();
+        for (_, w) in lock(&self.waiters).drain() {
+            if let Waiter::Reply(tx) = w {
+                let _ = tx.send(Answer::Down);
+            }
+        }
+        for (_, tx) in lock(&self.motions).drain() {
+            let _ = tx.send(MotionEvent::Down);
+        }
+        {
+            let mut q = lock(&self.samples);
+            q.buf.clear();
+            q.last_counter = None;
+        }
+        *lock(&self.status) = None;
+        self.samples_cv.notify_all();
+    }
+
+    /// Sleep up to `d`, waking early on shutdown; false when shut down.
+    fn nap(&self, d: Duration) -> bool {
+        let end = Instant::now() + d;
+        while Instant::now() < end {
+            if self.shutdown.load(Ordering::SeqCst) {
+                return false;
+            }
+            thread::sleep(Duration::from_millis(5).min(end - Instant::now()));
+        }
+        !self.shutdown.load(Ordering::SeqCst)
+    }
+
+    /// Re-open the line with capped exponential backoff, until it opens or
+    /// the link is shut down.
+    fn reconnect(&self, connector: &mut dyn Connector) -> Option<Box<dyn Read + Send>> {
+        let mut delay = self.timings.reconnect_initial_s.max(0.001);
+        loop {
+            if !self.nap(secs(delay)) {
+                return None;
+            }
+            LinkStats::bump(&self.stats.reconnect_attempts);
+            match connector.connect() {
+                Ok((r, w)) => {
+                    *lock(&self.writer) = Some(w);
+                    self.up.store(true, Ordering::SeqCst);
+                    self.resync.store(true, Ordering::SeqCst);
+                    LinkStats::bump(&self.stats.reconnects);
+                    return Some(r);
+                }
+                Err(_) => delay = (delay * 2.0).min(self.timings.reconnect_max_s),
+            }
+        }
+    }
+}
+
+fn reader_loop(sh: &Arc<Shared>, mut connector: Box<dyn Connector>, first: Box<dyn Read + Send>) {
+    let mut reader = LineReader::new(first);
+    loop {
+        if sh.shutdown.load(Ordering::SeqCst) {
+            return;
+        }
+        match reader.read_frame() {
+            Ok(Frame::Line(raw)) => sh.on_line(&raw),
+            Ok(Frame::TooLong { .. }) => LinkStats::bump(&sh.stats.overlong),
+            Err(e) if transient(&e) => {}
+            Ok(Frame::Eof) | Err(_) => {
+                if sh.shutdown.load(Ordering::SeqCst) {
+                    return;
+                }
+                sh.set_down();
+                match sh.reconnect(connector.as_mut()) {
+                    Some(r) => reader = LineReader::new(r),
+                    None => return,
+                }
+            }
+        }
+    }
+}
+
+fn heartbeat_loop(sh: &Arc<Shared>) {
+    let period = secs(sh.timings.heartbeat_period_s);
+    let poll = secs(sh.timings.stop_poll_s).max(Duration::from_micros(200));
+    let mut next_beat = Instant::now() + period;
+    while !sh.shutdown.load(Ordering::SeqCst) {
+        if sh.stop.is_raised() {
+            sh.stop_on_raise();
+        } else {
+            sh.stop_sent.store(false, Ordering::SeqCst);
+        }
+        if sh.is_up() && sh.resync.swap(false, Ordering::SeqCst) {
+            let sh2 = Arc::clone(sh);
+            // The handshake waits for replies; the reader must stay free to route them.
+            let _ = thread::Builder::new()
+                .name(format!("serial-resync {}", sh.port))
+                .spawn(move || {
+                    if sh2.handshake().is_err() {
+                        // Try again on the next beat.
+                        sh2.resync.store(true, Ordering::SeqCst);
+                    }
+                });
+        }
+        if Instant::now() >= next_beat {
+            next_beat = Instant::now() + period;
+            if sh.is_up() {
+                beat(sh);
+            }
+        }
+        thread::sleep(poll);
+    }
+}
+
+fn beat(sh: &Shared) {
+    let seq = sh.next_seq();
+    let previous = lock(&sh.last_heartbeat).replace(seq);
+    {
+        let mut w = lock(&sh.waiters);
+        if let Some(p) = previous
+            && matches!(w.remove(&p), Some(Waiter::Heartbeat))
+        {
+            LinkStats::bump(&sh.stats.heartbeats_missed);
+        }
+        w.insert(seq, Waiter::Heartbeat);
+    }
+    if sh.send(&format!("{seq} HB")).is_err() {
+        sh.forget_reply(seq);
+    }
+}

@@ -1,0 +1,285 @@
+//! The robot over the controller line. Queries (`WHERE`, `CHECK`, `TOOL`,
+//! `STOP`) are idempotent and retried after a timeout; a motion command is
+//! sent exactly once. When its acceptance or its end does not arrive, the
+//! driver asks the controller for the last motion it received (`LAST`) and
+//! acts on that — it never sends the motion again. While a motion runs,
+//! `move_to` looks at the cell's STOP signal every couple of milliseconds and
+//! sends STOP itself the moment it is raised.
+
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use super::link::{Answer, Link, MotionEvent};
+use super::protocol::{LastReply, MotionOutcome, ReplyBody, Request, WhereReply};
+use crate::backend::devices::{DeviceError, MoveReport, MoveRequest, Robot, RobotState};
+use crate::geometry::{Location, RobotModel};
+
+/// The robot arm behind the controller line (wrap it in the safety guard).
+#[derive(Debug)]
+pub struct SerialRobot {
+    link: Link,
+    model: RobotModel,
+}
+
+/// What `LAST` says about our motion.
+enum Resolution {
+    /// The controller is running it.
+    Running,
+    /// It has ended.
+    Ended(MotionOutcome),
+    /// The controller never received it.
+    NotReceived,
+}
+
+fn pose(l: &Location) -> [f64; 6] {
+    l.decompose().to_array()
+}
+
+impl SerialRobot {
+    /// A robot on `link`, computing with `model` (the controller's own
+    /// kinematics are authoritative for where it is; the model serves the
+    /// safety guard's reachability checks).
+    #[must_use]
+    pub fn new(link: Link, model: RobotModel) -> Self {
+        Self { link, model }
+    }
+
+    /// The controller line.
+    #[must_use]
+    pub fn link(&self) -> &Link {
+        &self.link
+    }
+
+    fn protocol_error(&self, what: &str, e: &impl std::fmt::Display) -> DeviceError {
+        DeviceError::Protocol(format!("{what}: {e} on {}", self.link.port()))
+    }
+
+    fn outcome(&self, o: MotionOutcome) -> Result<MoveReport, DeviceError> {
+        match o {
+            MotionOutcome::Done { duration_s, joints } => Ok(MoveReport { joints, duration_s }),
+            MotionOutcome::Failed { code, message } => Err(self.link.sh.remote(code, &message)),
+        }
+    }
+
+    /// Ask `LAST` (idempotent, retried) what became of motion `seq`.
+    fn resolve(&self, seq: u16) -> Result<Resolution, DeviceError> {
+        let fields = self.link.sh.request(&Request::Last)?;
+        let last = LastReply::decode(&fields).map_err(|e| self.protocol_error("LAST reply", &e))?;
+        Ok(match last {
+            LastReply::Running { seq: s } if s == seq => Resolution::Running,
+            LastReply::Ended { seq: s, outcome } if s == seq => Resolution::Ended(outcome),
+            // Only one motion is ever outstanding: if the last one the
+            // controller knows is another, ours never arrived.
+            _ => Resolution::NotReceived,
+        })
+    }
+
+    /// Phase 1: wait for `OK` (accepted), an `ERR`, or the motion's end
+    /// overtaking a lost `OK`. `Ok(None)`: accepted, now wait for the end.
+    fn await_acceptance(
+        &self,
+        seq: u16,
+        reply: &Receiver<Answer>,
+        motion: &Receiver<MotionEvent>,
+    ) -> Result<Option<MoveReport>, DeviceError> {
+        let sh = &self.link.sh;
+        let poll = Duration::from_secs_f64(sh.timings.stop_poll_s.max(2e-4));
+        let deadline = Instant::now() + Duration::from_secs_f64(sh.timings.reply_timeout_s);
+        loop {
+            if sh.stop.is_raised() {
+                // STOP now; whether or not the motion was accepted, the
+                // controller stops or never starts it.
+                sh.stop_on_raise();
+                return Ok(None);
+            }
+            match reply.recv_timeout(poll) {
+                Ok(Answer::Body(ReplyBody::Ok(_))) => return Ok(None),
+                Ok(Answer::Body(ReplyBody::Err { code, message })) => {
+                    sh.forget_motion(seq);
+                    return Err(sh.remote(code, &message));
+                }
+                Ok(Answer::Down) | Err(RecvTimeoutError::Disconnected) => {
+                    sh.forget_motion(seq);
+                    return Err(sh.disconnected());
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+            }
+            if let Ok(ev) = motion.try_recv() {
+                sh.forget_reply(seq);
+                return self.on_event(ev).map(Some);
+            }
+            if Instant::now() >= deadline {
+                sh.forget_reply(seq);
+                sh.stats.count_timeout();
+                // Never send it again: ask what became of it.
+                let resolution = self.resolve(seq);
+                if let Ok(ev) = motion.try_recv() {
+                    return self.on_event(ev).map(Some);
+                }
+                return match resolution {
+                    Ok(Resolution::Running) => Ok(None),
+                    Ok(Resolution::Ended(o)) => {
+                        sh.forget_motion(seq);
+                        self.outcome(o).map(Some)
+                    }
+                    Ok(Resolution::NotReceived) => {
+                        sh.forget_motion(seq);
+                        Err(DeviceError::Timeout {
+                            what: format!(
+                                "MOVE {seq} (the controller never received it; not sent again) on {}",
+                                self.link.port()
+                            ),
+                            after_s: sh.timings.reply_timeout_s,
+                        })
+                    }
+                    Err(e) => {
+                        sh.forget_motion(seq);
+                        sh.send_stop();
+                        Err(e)
+                    }
+                };
+            }
+        }
+    }
+
+    fn on_event(&self, ev: MotionEvent) -> Result<MoveReport, DeviceError> {
+        match ev {
+            MotionEvent::End(o) => self.outcome(o),
+            MotionEvent::Down => Err(self.link.sh.disconnected()),
+        }
+    }
+
+    /// Phase 2: wait for the motion's end, sending STOP when it is raised
+    /// and asking `LAST` when the controller has been quiet too long.
+    fn await_end(
+        &self,
+        seq: u16,
+        motion: &Receiver<MotionEvent>,
+    ) -> Result<MoveReport, DeviceError> {
+        let sh = &self.link.sh;
+        let t = &sh.timings;
+        let poll = Duration::from_secs_f64(t.stop_poll_s.max(2e-4));
+        let quiet = Duration::from_secs_f64(t.motion_poll_s.max(0.01));
+        let mut last_look = Instant::now();
+        let mut stopped_at: Option<Instant> = None;
+        loop {
+            if stopped_at.is_none() && sh.stop.is_raised() {
+                sh.stop_on_raise();
+                stopped_at = Some(Instant::now());
+            }
+            match motion.recv_timeout(poll) {
+                Ok(ev) => return self.on_event(ev),
+                Err(RecvTimeoutError::Disconnected) => return Err(sh.disconnected()),
+                Err(RecvTimeoutError::Timeout) => {}
+            }
+            if let Some(at) = stopped_at
+                && at.elapsed().as_secs_f64() > t.stop_timeout_s
+            {
+                sh.forget_motion(seq);
+                return Err(DeviceError::Timeout {
+                    what: format!("the end of MOVE {seq} after STOP on {}", self.link.port()),
+                    after_s: t.stop_timeout_s,
+                });
+            }
+            if last_look.elapsed() >= quiet {
+                let resolution = self.resolve(seq);
+                last_look = Instant::now();
+                if let Ok(ev) = motion.try_recv() {
+                    return self.on_event(ev);
+                }
+                match resolution {
+                    Ok(Resolution::Running) => {}
+                    Ok(Resolution::Ended(o)) => {
+                        sh.forget_motion(seq);
+                        return self.outcome(o);
+                    }
+                    Ok(Resolution::NotReceived) => {
+                        sh.forget_motion(seq);
+                        sh.send_stop();
+                        return Err(DeviceError::Protocol(format!(
+                            "the controller lost track of MOVE {seq} on {}",
+                            self.link.port()
+                        )));
+                    }
+                    Err(e) => {
+                        // The line is failing; the controller's watchdog stops
+                        // the arm when our heartbeat no longer arrives.
+                        sh.forget_motion(seq);
+                        sh.send_stop();
+                        return Err(e);
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Robot for SerialRobot {
+    fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    fn move_to(&mut self, req: &MoveRequest) -> Result<MoveReport, DeviceError> {
+        let sh = &self.link.sh;
+        if sh.stop.is_raised() {
+            return Err(DeviceError::Stopped);
+        }
+        if !sh.is_up() {
+            return Err(sh.disconnected());
+        }
+        let seq = sh.next_seq();
+        let body = Request::Move {
+            kind: req.kind,
+            target: pose(&req.target),
+            speed_mm_s: req.speed_mm_s,
+        }
+        .encode(seq)
+        .map_err(|e| self.protocol_error("MOVE", &e))?;
+        let motion = sh.expect_motion(seq);
+        let reply = sh.expect_reply(seq);
+        if let Err(e) = sh.send(&body) {
+            sh.forget_reply(seq);
+            sh.forget_motion(seq);
+            return Err(e);
+        }
+        if let Some(report) = self.await_acceptance(seq, &reply, &motion)? {
+            return Ok(report);
+        }
+        self.await_end(seq, &motion)
+    }
+
+    fn check_move(&mut self, req: &MoveRequest) -> Result<(), DeviceError> {
+        self.link
+            .sh
+            .request(&Request::Check {
+                kind: req.kind,
+                target: pose(&req.target),
+            })
+            .map(|_| ())
+    }
+
+    fn state(&mut self) -> Result<RobotState, DeviceError> {
+        let fields = self.link.sh.request(&Request::Where)?;
+        let w = WhereReply::decode(&fields).map_err(|e| self.protocol_error("WHERE reply", &e))?;
+        let tcp = Location::from_array(w.tcp);
+        let tool = Location::from_array(w.tool);
+        Ok(RobotState {
+            tcp,
+            flange: tcp * tool.inverse(),
+            joints: w.joints,
+            tool,
+            status: w.status,
+        })
+    }
+
+    fn set_tool(&mut self, tool: &Location) -> Result<(), DeviceError> {
+        self.link
+            .sh
+            .request(&Request::Tool { tool: pose(tool) })
+            .map(|_| ())
+    }
+
+    fn stop(&mut self) -> Result<(), DeviceError> {
+        self.link.sh.request(&Request::Stop).map(|_| ())
+    }
+}
