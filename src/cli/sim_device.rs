@@ -39,6 +39,16 @@ pub struct SimDeviceArgs {
     /// (default: serve until killed).
     #[arg(long)]
     pub max_s: Option<f64>,
+    /// Do not serve: run a fault campaign of this many seeded runs per fault
+    /// kind over ptys and print the counts (`docs/reliability.md`).
+    #[arg(long, value_name = "RUNS")]
+    pub campaign: Option<usize>,
+    /// With `--campaign`: the first seed (run i uses seed + i).
+    #[arg(long, default_value_t = 1000)]
+    pub campaign_seed: u64,
+    /// With `--campaign`: print every run as JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Run `seampilot sim-device`.
@@ -46,6 +56,9 @@ pub fn run(args: &SimDeviceArgs) -> anyhow::Result<()> {
     let mut scenario = super::common::load_scenario(&args.scenario)?;
     if let Some(s) = args.seed {
         scenario.seed = s;
+    }
+    if let Some(runs) = args.campaign {
+        return run_campaign(&scenario, runs, args.campaign_seed, args.json);
     }
     let faults = Faults::parse(&args.faults, scenario.seed)?;
     let time = match args.speed {
@@ -81,5 +94,44 @@ pub fn run(args: &SimDeviceArgs) -> anyhow::Result<()> {
         }
     }
     println!("{}", serde_json::to_string(&device.counters())?);
+    Ok(())
+}
+
+fn run_campaign(
+    scenario: &crate::sim::Scenario,
+    runs: usize,
+    seed0: u64,
+    json: bool,
+) -> anyhow::Result<()> {
+    use crate::sim::device::campaign::{FaultKind, campaign};
+    let results = campaign(scenario, &FaultKind::ALL, runs, seed0);
+    if json {
+        let all: Vec<_> = results.iter().flat_map(|(_, r)| r.iter()).collect();
+        println!("{}", serde_json::to_string_pretty(&all)?);
+        return Ok(());
+    }
+    println!(
+        "| fault | runs | struck | recovered | clear error | unclear | robot stopped | executed twice | journal intact | errors |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut ok = true;
+    for (s, _) in &results {
+        ok &= s.all_hold();
+        let errors: Vec<String> = s.errors.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.kind,
+            s.runs,
+            s.struck,
+            s.recovered,
+            s.clear_errors,
+            s.unclear_errors,
+            s.robot_stopped,
+            s.executed_twice,
+            s.journal_intact,
+            errors.join(", ")
+        );
+    }
+    anyhow::ensure!(ok, "some runs broke a rule (see the table)");
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! The beam analyzer on its own serial line, with its own small codec:
 //! NMEA-style sentences `$FIELD,FIELD,…*HH\r\n` where `HH` is the XOR of the
-//! bytes between `$` and `*` in two hex digits, at most
+//! bytes between `$` and `*` in two uppercase hex digits, at most
 //! [`MAX_SENTENCE`] characters. Each request carries an id (0 … 99) that the
 //! reply echoes, so a late reply to an earlier request is recognised and
 //! dropped. Both requests are idempotent and retried after a timeout.
@@ -117,7 +117,11 @@ pub fn decode_sentence(raw: &[u8]) -> Result<Vec<String>, SentenceError> {
     }
     let received = std::str::from_utf8(hh)
         .ok()
-        .filter(|h| h.len() == 2)
+        .filter(|h| {
+            h.len() == 2
+                && h.bytes()
+                    .all(|b| b.is_ascii_digit() || (b'A'..=b'F').contains(&b))
+        })
         .and_then(|h| u8::from_str_radix(h, 16).ok())
         .ok_or_else(framing)?;
     let computed = xor_checksum(body);

@@ -1,6 +1,6 @@
 //! The controller line's codec (`docs/protocol.md`): ASCII lines
 //! `BODY*CCCC\n`, where `CCCC` is the CRC-16/CCITT-FALSE of `BODY` in four
-//! hex digits. Requests carry a sequence number that the reply echoes;
+//! uppercase hex digits. Requests carry a sequence number that the reply echoes;
 //! events (sensor samples, motion ends, status changes) start with a letter.
 //!
 //! Everything here is pure: encoding and decoding of single lines, plus a
@@ -204,7 +204,12 @@ pub fn decode_line(raw: &[u8]) -> Result<&str, ProtocolError> {
     check_body(body)?;
     let crc_text = std::str::from_utf8(crc)
         .ok()
-        .filter(|t| t.len() == 4 && t.bytes().all(|b| b.is_ascii_hexdigit()))
+        .filter(|t| {
+            // Uppercase only: a flipped case bit in the checksum is an error too.
+            t.len() == 4
+                && t.bytes()
+                    .all(|b| b.is_ascii_digit() || (b'A'..=b'F').contains(&b))
+        })
         .ok_or_else(|| ProtocolError::BadChecksum(String::from_utf8_lossy(crc).into_owned()))?;
     let received = u16::from_str_radix(crc_text, 16)
         .map_err(|_| ProtocolError::BadChecksum(crc_text.to_owned()))?;

@@ -16,9 +16,17 @@
 //! does) and [`pty_cell`] returns a serial [`Cell`] connected to it — the
 //! helper for running any procedure over a real pty in tests.
 
-use std::collections::HashMap;
+pub mod campaign;
+mod faults;
+mod pty;
+mod stats;
+
+pub use faults::{FaultError, Faults};
+pub use pty::{PtyCell, RunningDevice, pty_cell, serial_config, spawn, spawn_pty};
+pub use stats::{DeviceCounters, DeviceStats, MotionRecord};
+
 use std::io::{self, Read, Write};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::thread;
@@ -31,140 +39,19 @@ use serde::{Deserialize, Serialize};
 
 use super::beam::{SimAnalyzer, SimLaser};
 use super::robot::SimRobot;
-use super::{Scenario, SimCell, SimTruth, SimWorld, layout_of, lock, sensor};
-use crate::backend::cell::{Cell, CellTools, StopSignal};
+use super::{SimCell, SimWorld, lock, sensor};
+use crate::backend::cell::StopSignal;
 use crate::backend::devices::{
     BeamAnalyzer, DeviceError, Laser, MoveOrigin, MoveRequest, Robot, RobotStatus,
 };
+use crate::backend::serial::Halves;
 use crate::backend::serial::analyzer::{AnalyzerReply, AnalyzerRequest, decode_sentence};
 use crate::backend::serial::protocol::{
     self, Frame, Incoming, InfoReply, LastReply, LineReader, MotionOutcome, ReplyBody, Request,
     Sample, WhereReply, code, decode_line, encode_line,
 };
-use crate::backend::serial::{
-    Connector, Halves, Link, LinkTimings, PortConnector, SerialConfig, open_cell_with,
-};
 use crate::geometry::Location;
-
-/// The faults a server injects. All zero/`None`: a perfect line.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Faults {
-    /// Probability per line (each direction) of one flipped bit.
-    pub corrupt: f64,
-    /// Probability per line (each direction) of the line being lost.
-    pub drop: f64,
-    /// Every line the device sends leaves this much later (ms).
-    pub delay_ms: u64,
-    /// After this many commands the line goes dead (or hangs up).
-    pub disconnect_after: Option<u64>,
-    /// How long the line stays dead after `disconnect_after` (ms).
-    pub outage_ms: u64,
-    /// Press the E-stop this long after the server started (s).
-    pub estop_at_s: Option<f64>,
-    /// Release the enabling device this long after the server started (s).
-    pub enable_off_at_s: Option<f64>,
-    /// Seed of the fault streams.
-    pub seed: u64,
-}
-
-impl Default for Faults {
-    fn default() -> Self {
-        Self {
-            corrupt: 0.0,
-            drop: 0.0,
-            delay_ms: 0,
-            disconnect_after: None,
-            outage_ms: 1500,
-            estop_at_s: None,
-            enable_off_at_s: None,
-            seed: 1,
-        }
-    }
-}
-
-/// A `--fault KIND=VALUE` that cannot be used.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum FaultError {
-    /// Not `KIND=VALUE`.
-    #[error("fault '{0}' is not KIND=VALUE")]
-    Syntax(String),
-    /// An unknown kind.
-    #[error(
-        "unknown fault kind '{0}' (corrupt, drop, delay-ms, disconnect-after, outage-ms, estop-at-s, enable-off-at-s, seed)"
-    )]
-    Unknown(String),
-    /// A value out of range.
-    #[error("fault {kind}={value}: the value must be {expected}")]
-    BadValue {
-        /// The kind.
-        kind: String,
-        /// The value given.
-        value: String,
-        /// What it must be.
-        expected: &'static str,
-    },
-}
-
-impl Faults {
-    /// Apply one `KIND=VALUE`.
-    ///
-    /// # Errors
-    /// Syntax, unknown kind, or a value out of range.
-    pub fn set(&mut self, spec: &str) -> Result<(), FaultError> {
-        let (kind, value) = spec
-            .split_once('=')
-            .ok_or_else(|| FaultError::Syntax(spec.to_owned()))?;
-        let (kind, value) = (kind.trim(), value.trim());
-        let bad = |expected| FaultError::BadValue {
-            kind: kind.to_owned(),
-            value: value.to_owned(),
-            expected,
-        };
-        let prob = || {
-            value
-                .parse::<f64>()
-                .ok()
-                .filter(|p| (0.0..=1.0).contains(p))
-                .ok_or_else(|| bad("a probability in 0 … 1"))
-        };
-        let count = || value.parse::<u64>().map_err(|_| bad("a whole number ≥ 0"));
-        let time = || {
-            value
-                .parse::<f64>()
-                .ok()
-                .filter(|t| t.is_finite() && *t >= 0.0)
-                .ok_or_else(|| bad("a time ≥ 0 in seconds"))
-        };
-        match kind {
-            "corrupt" => self.corrupt = prob()?,
-            "drop" => self.drop = prob()?,
-            "delay-ms" => self.delay_ms = count()?,
-            "disconnect-after" => self.disconnect_after = Some(count()?),
-            "outage-ms" => self.outage_ms = count()?,
-            "estop-at-s" => self.estop_at_s = Some(time()?),
-            "enable-off-at-s" => self.enable_off_at_s = Some(time()?),
-            "seed" => self.seed = count()?,
-            k => return Err(FaultError::Unknown(k.to_owned())),
-        }
-        Ok(())
-    }
-
-    /// Faults from `KIND=VALUE` items, seeded with `seed` unless one says `seed=N`.
-    ///
-    /// # Errors
-    /// The first item that cannot be used.
-    pub fn parse<S: AsRef<str>>(specs: &[S], seed: u64) -> Result<Self, FaultError> {
-        let mut f = Self {
-            seed,
-            ..Self::default()
-        };
-        for s in specs {
-            f.set(s.as_ref())?;
-        }
-        Ok(f)
-    }
-}
+use stats::bump;
 
 /// How the simulated controller behaves.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -187,96 +74,6 @@ impl Default for DeviceConfig {
             watchdog_ms: 500.0,
             max_stream_hz: 2000.0,
             hang_up: false,
-        }
-    }
-}
-
-/// What the simulated controller counted: the independent record the fault
-/// tests check the PC against.
-#[derive(Debug, Default)]
-pub struct DeviceStats {
-    commands: AtomicU64,
-    bad_lines: AtomicU64,
-    motions_started: AtomicU64,
-    motions_done: AtomicU64,
-    motions_failed: AtomicU64,
-    duplicate_motion_lines: AtomicU64,
-    stops: AtomicU64,
-    watchdog_trips: AtomicU64,
-    dropped_in: AtomicU64,
-    dropped_out: AtomicU64,
-    corrupted_in: AtomicU64,
-    corrupted_out: AtomicU64,
-    samples_sent: AtomicU64,
-    disconnects: AtomicU64,
-    lines_out: AtomicU64,
-    /// Executions per motion sequence number.
-    executions: Mutex<HashMap<u16, u32>>,
-}
-
-/// A snapshot of [`DeviceStats`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct DeviceCounters {
-    /// Valid request lines handled.
-    pub commands: u64,
-    /// Lines that failed the CRC, framing or length check.
-    pub bad_lines: u64,
-    /// Motions started.
-    pub motions_started: u64,
-    /// Motions that reached their target.
-    pub motions_done: u64,
-    /// Motions that ended otherwise (STOP, E-stop, watchdog, …).
-    pub motions_failed: u64,
-    /// The most times any one motion command was executed (must be ≤ 1).
-    pub max_executions_per_motion: u32,
-    /// Motion lines refused because their sequence number was the last motion's.
-    pub duplicate_motion_lines: u64,
-    /// STOP commands received.
-    pub stops: u64,
-    /// Motions stopped by the heartbeat watchdog.
-    pub watchdog_trips: u64,
-    /// Incoming lines lost by fault injection.
-    pub dropped_in: u64,
-    /// Outgoing lines lost by fault injection.
-    pub dropped_out: u64,
-    /// Incoming lines corrupted by fault injection.
-    pub corrupted_in: u64,
-    /// Outgoing lines corrupted by fault injection.
-    pub corrupted_out: u64,
-    /// Sensor sample lines sent.
-    pub samples_sent: u64,
-    /// Injected disconnects.
-    pub disconnects: u64,
-    /// Lines written.
-    pub lines_out: u64,
-}
-
-fn bump(c: &AtomicU64) {
-    c.fetch_add(1, Ordering::Relaxed);
-}
-
-impl DeviceStats {
-    /// The counters now.
-    #[must_use]
-    pub fn snapshot(&self) -> DeviceCounters {
-        let g = |c: &AtomicU64| c.load(Ordering::Relaxed);
-        DeviceCounters {
-            commands: g(&self.commands),
-            bad_lines: g(&self.bad_lines),
-            motions_started: g(&self.motions_started),
-            motions_done: g(&self.motions_done),
-            motions_failed: g(&self.motions_failed),
-            max_executions_per_motion: lock(&self.executions).values().copied().max().unwrap_or(0),
-            duplicate_motion_lines: g(&self.duplicate_motion_lines),
-            stops: g(&self.stops),
-            watchdog_trips: g(&self.watchdog_trips),
-            dropped_in: g(&self.dropped_in),
-            dropped_out: g(&self.dropped_out),
-            corrupted_in: g(&self.corrupted_in),
-            corrupted_out: g(&self.corrupted_out),
-            samples_sent: g(&self.samples_sent),
-            disconnects: g(&self.disconnects),
-            lines_out: g(&self.lines_out),
         }
     }
 }
@@ -592,8 +389,7 @@ impl Ctl {
         m.running = Some(seq);
         m.cause = None;
         m.last = LastReply::Running { seq };
-        *lock(&self.stats.executions).entry(seq).or_insert(0) += 1;
-        bump(&self.stats.motions_started);
+        self.stats.started(seq, &req);
         reply(ReplyBody::Ok(String::new()));
         let _ = jobs.send((seq, req));
     }
@@ -623,11 +419,8 @@ impl Ctl {
                     message: e.to_string(),
                 },
             };
-            bump(if matches!(outcome, MotionOutcome::Done { .. }) {
-                &self.stats.motions_done
-            } else {
-                &self.stats.motions_failed
-            });
+            self.stats
+                .ended(seq, matches!(outcome, MotionOutcome::Done { .. }));
             m.running = None;
             m.last = LastReply::Ended {
                 seq,
@@ -988,213 +781,4 @@ pub fn serve_analyzer(
             Err(e) => return Err(e),
         }
     }
-}
-
-/// A simulated controller serving in the background. Dropping it shuts the
-/// server down (on a pty at once; on a pipe when the PC closes its end).
-pub struct RunningDevice {
-    /// The controller line's device path (`in-process` for pipes).
-    pub port: String,
-    /// The analyzer line's device path, if served.
-    pub analyzer_port: Option<String>,
-    stats: Arc<DeviceStats>,
-    shutdown: Arc<AtomicBool>,
-    ended: Arc<Mutex<Option<ServeEnd>>>,
-    /// The pty slaves, held open so the masters never see a hang-up.
-    _slaves: Vec<serialport::TTYPort>,
-}
-
-impl std::fmt::Debug for RunningDevice {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RunningDevice")
-            .field("port", &self.port)
-            .field("analyzer_port", &self.analyzer_port)
-            .finish_non_exhaustive()
-    }
-}
-
-impl RunningDevice {
-    /// What the device counted so far.
-    #[must_use]
-    pub fn counters(&self) -> DeviceCounters {
-        self.stats.snapshot()
-    }
-
-    /// How the controller server ended, if it has.
-    #[must_use]
-    pub fn ended(&self) -> Option<ServeEnd> {
-        *lock(&self.ended)
-    }
-
-    /// Stop serving.
-    pub fn shutdown(&self) {
-        self.shutdown.store(true, Ordering::SeqCst);
-    }
-}
-
-impl Drop for RunningDevice {
-    fn drop(&mut self) {
-        self.shutdown();
-    }
-}
-
-fn spawn_server(
-    sim: &SimCell,
-    halves: Halves,
-    cfg: DeviceConfig,
-    stats: &Arc<DeviceStats>,
-    shutdown: &Arc<AtomicBool>,
-) -> io::Result<Arc<Mutex<Option<ServeEnd>>>> {
-    let ended = Arc::new(Mutex::new(None));
-    let (sim, stats, shutdown, e) = (
-        sim.clone(),
-        Arc::clone(stats),
-        Arc::clone(shutdown),
-        Arc::clone(&ended),
-    );
-    thread::Builder::new()
-        .name("sim-device".into())
-        .spawn(move || {
-            let end = serve(&sim, halves, &cfg, &stats, &shutdown).unwrap_or(ServeEnd::Eof);
-            *lock(&e) = Some(end);
-        })?;
-    Ok(ended)
-}
-
-/// Serve `sim` over `halves` (e.g. in-process pipes) on a background thread.
-///
-/// # Errors
-/// The thread cannot be started.
-pub fn spawn(sim: &SimCell, halves: Halves, cfg: DeviceConfig) -> io::Result<RunningDevice> {
-    let stats = Arc::new(DeviceStats::default());
-    let shutdown = Arc::new(AtomicBool::new(false));
-    let ended = spawn_server(sim, halves, cfg, &stats, &shutdown)?;
-    Ok(RunningDevice {
-        port: "in-process".into(),
-        analyzer_port: None,
-        stats,
-        shutdown,
-        ended,
-        _slaves: Vec::new(),
-    })
-}
-
-fn pty() -> io::Result<(serialport::TTYPort, serialport::TTYPort, String)> {
-    let (master, slave) = serialport::TTYPort::pair().map_err(io::Error::from)?;
-    let name = serialport::SerialPort::name(&slave)
-        .ok_or_else(|| io::Error::other("the pty has no device name"))?;
-    Ok((master, slave, name))
-}
-
-fn master_halves(master: serialport::TTYPort) -> io::Result<Halves> {
-    let writer = master.try_clone_native().map_err(io::Error::from)?;
-    Ok((Box::new(master), Box::new(writer)))
-}
-
-/// Serve `sim` on a new pseudo-terminal (and the analyzer on a second one if
-/// the scenario has an analyzer); the PC opens [`RunningDevice::port`].
-///
-/// # Errors
-/// No pty can be opened, or a thread cannot be started.
-pub fn spawn_pty(sim: &SimCell, cfg: DeviceConfig) -> io::Result<RunningDevice> {
-    let stats = Arc::new(DeviceStats::default());
-    let shutdown = Arc::new(AtomicBool::new(false));
-    let (master, slave, port) = pty()?;
-    let ended = spawn_server(sim, master_halves(master)?, cfg, &stats, &shutdown)?;
-    let mut slaves = vec![slave];
-    let mut analyzer_port = None;
-    if sim.scenario().analyzer.is_some() {
-        let (master, slave, name) = pty()?;
-        let halves = master_halves(master)?;
-        let (sim, shutdown) = (sim.clone(), Arc::clone(&shutdown));
-        thread::Builder::new()
-            .name("sim-analyzer".into())
-            .spawn(move || {
-                let _ = serve_analyzer(&sim, halves, &shutdown);
-            })?;
-        slaves.push(slave);
-        analyzer_port = Some(name);
-    }
-    Ok(RunningDevice {
-        port,
-        analyzer_port,
-        stats,
-        shutdown,
-        ended,
-        _slaves: slaves,
-    })
-}
-
-/// The serial configuration a scenario describes for the hardware cell:
-/// its robot model, safety limits, *assumed* tools and layout hints. No
-/// truth: the scenario stands in for the operator's description of the cell.
-#[must_use]
-pub fn serial_config(port: &str, scenario: &Scenario) -> SerialConfig {
-    SerialConfig {
-        model: scenario.robot.model.clone(),
-        safety: scenario.safety.clone(),
-        tools: CellTools {
-            sensor: scenario.sensor_tool.assumed,
-            laser: scenario.laser_tool.assumed,
-        },
-        layout: layout_of(scenario),
-        ..SerialConfig::new(port)
-    }
-}
-
-/// A serial cell talking to a simulated controller over a real pty.
-pub struct PtyCell {
-    /// The cell: serial robot (guarded), sensor, laser and analyzer, with
-    /// the simulator's truth attached so procedure errors can be measured.
-    pub cell: Cell,
-    /// The controller line (its counters).
-    pub link: Link,
-    /// The simulator behind the device (fault injection, truth, counters).
-    pub sim: SimCell,
-    /// The device server.
-    pub device: RunningDevice,
-}
-
-impl std::fmt::Debug for PtyCell {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("PtyCell")
-            .field("device", &self.device)
-            .finish_non_exhaustive()
-    }
-}
-
-/// Start a simulated controller for `sim` on a pty pair in a background
-/// thread and open a serial [`Cell`] on it, configured from the scenario
-/// (model, limits, assumed tools, layout) with `timings`. The cell's STOP
-/// signal is its own (not the simulator's). The helper for running any
-/// procedure over a real pty in tests.
-///
-/// # Errors
-/// No pty, or the serial cell cannot be opened.
-pub fn pty_cell(
-    sim: SimCell,
-    cfg: DeviceConfig,
-    timings: LinkTimings,
-) -> Result<PtyCell, DeviceError> {
-    let device = spawn_pty(&sim, cfg).map_err(|e| DeviceError::Unavailable {
-        reason: e.to_string(),
-        port: "a new pty".into(),
-    })?;
-    let mut sc = serial_config(&device.port, &sim.scenario());
-    sc.timings = timings;
-    let controller = Box::new(PortConnector::new(&device.port, sc.baud));
-    let analyzer = device
-        .analyzer_port
-        .as_deref()
-        .map(|p| Box::new(PortConnector::new(p, sc.analyzer_baud)) as Box<dyn Connector>);
-    let (mut cell, link) = open_cell_with(controller, analyzer, &sc, StopSignal::new())?;
-    cell.truth = Some(Box::new(SimTruth {
-        world: Arc::clone(&sim.world),
-    }));
-    Ok(PtyCell {
-        cell,
-        link,
-        sim,
-        device,
-    })
 }

@@ -1,0 +1,123 @@
+//! The faults a simulated controller injects, from `--fault KIND=VALUE`.
+
+use serde::{Deserialize, Serialize};
+
+/// The faults a server injects. All zero/`None`: a perfect line.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Faults {
+    /// Probability per line (each direction) of one flipped bit.
+    pub corrupt: f64,
+    /// Probability per line (each direction) of the line being lost.
+    pub drop: f64,
+    /// Every line the device sends leaves this much later (ms).
+    pub delay_ms: u64,
+    /// After this many commands the line goes dead (or hangs up).
+    pub disconnect_after: Option<u64>,
+    /// How long the line stays dead after `disconnect_after` (ms).
+    pub outage_ms: u64,
+    /// Press the E-stop this long after the server started (s).
+    pub estop_at_s: Option<f64>,
+    /// Release the enabling device this long after the server started (s).
+    pub enable_off_at_s: Option<f64>,
+    /// Seed of the fault streams.
+    pub seed: u64,
+}
+
+impl Default for Faults {
+    fn default() -> Self {
+        Self {
+            corrupt: 0.0,
+            drop: 0.0,
+            delay_ms: 0,
+            disconnect_after: None,
+            outage_ms: 1500,
+            estop_at_s: None,
+            enable_off_at_s: None,
+            seed: 1,
+        }
+    }
+}
+
+/// A `--fault KIND=VALUE` that cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FaultError {
+    /// Not `KIND=VALUE`.
+    #[error("fault '{0}' is not KIND=VALUE")]
+    Syntax(String),
+    /// An unknown kind.
+    #[error(
+        "unknown fault kind '{0}' (corrupt, drop, delay-ms, disconnect-after, outage-ms, estop-at-s, enable-off-at-s, seed)"
+    )]
+    Unknown(String),
+    /// A value out of range.
+    #[error("fault {kind}={value}: the value must be {expected}")]
+    BadValue {
+        /// The kind.
+        kind: String,
+        /// The value given.
+        value: String,
+        /// What it must be.
+        expected: &'static str,
+    },
+}
+
+impl Faults {
+    /// Apply one `KIND=VALUE`.
+    ///
+    /// # Errors
+    /// Syntax, unknown kind, or a value out of range.
+    pub fn set(&mut self, spec: &str) -> Result<(), FaultError> {
+        let (kind, value) = spec
+            .split_once('=')
+            .ok_or_else(|| FaultError::Syntax(spec.to_owned()))?;
+        let (kind, value) = (kind.trim(), value.trim());
+        let bad = |expected| FaultError::BadValue {
+            kind: kind.to_owned(),
+            value: value.to_owned(),
+            expected,
+        };
+        let prob = || {
+            value
+                .parse::<f64>()
+                .ok()
+                .filter(|p| (0.0..=1.0).contains(p))
+                .ok_or_else(|| bad("a probability in 0 … 1"))
+        };
+        let count = || value.parse::<u64>().map_err(|_| bad("a whole number ≥ 0"));
+        let time = || {
+            value
+                .parse::<f64>()
+                .ok()
+                .filter(|t| t.is_finite() && *t >= 0.0)
+                .ok_or_else(|| bad("a time ≥ 0 in seconds"))
+        };
+        match kind {
+            "corrupt" => self.corrupt = prob()?,
+            "drop" => self.drop = prob()?,
+            "delay-ms" => self.delay_ms = count()?,
+            "disconnect-after" => self.disconnect_after = Some(count()?),
+            "outage-ms" => self.outage_ms = count()?,
+            "estop-at-s" => self.estop_at_s = Some(time()?),
+            "enable-off-at-s" => self.enable_off_at_s = Some(time()?),
+            "seed" => self.seed = count()?,
+            k => return Err(FaultError::Unknown(k.to_owned())),
+        }
+        Ok(())
+    }
+
+    /// Faults from `KIND=VALUE` items, seeded with `seed` unless one says `seed=N`.
+    ///
+    /// # Errors
+    /// The first item that cannot be used.
+    pub fn parse<S: AsRef<str>>(specs: &[S], seed: u64) -> Result<Self, FaultError> {
+        let mut f = Self {
+            seed,
+            ..Self::default()
+        };
+        for s in specs {
+            f.set(s.as_ref())?;
+        }
+        Ok(f)
+    }
+}

@@ -1,0 +1,697 @@
+//! The controller line's codec and the beam analyzer's: round trips of every
+//! message, CRC and checksum failures, sequence numbers, over-long lines,
+//! garbage, and a seeded random-bytes fuzz run that must never panic.
+
+// Numbers with four decimals travel through the codec exactly.
+#![allow(clippy::float_cmp)]
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use seampilot::backend::devices::{AnalyzerInfo, DeviceError, LaserState, MotionKind, RobotStatus};
+use seampilot::backend::serial::analyzer::{
+    AnalyzerReply, AnalyzerRequest, SentenceError, decode_sentence, encode_sentence, xor_checksum,
+};
+use seampilot::backend::serial::protocol::{
+    Frame, Incoming, InfoReply, LastReply, LineReader, MAX_LINE, MotionOutcome, ProtocolError,
+    ReplyBody, Request, SAMPLE_LINE_BYTES, Sample, WhereReply, clean_message, crc16, decode_line,
+    encode_laser, encode_line, parse_laser, parse_status,
+};
+
+#[test]
+fn crc16_ccitt_false_check_values() {
+    // The catalogue's check value for CRC-16/CCITT-FALSE, and two by hand:
+    // the empty message leaves the initial value; "A" (0x41) gives 0xB915.
+    assert_eq!(crc16(b"123456789"), 0x29B1);
+    assert_eq!(crc16(b""), 0xFFFF);
+    assert_eq!(crc16(b"A"), 0xB915);
+}
+
+#[test]
+fn a_line_is_body_star_crc_newline() {
+    let line = encode_line("7 WHERE").expect("encodes");
+    let crc = crc16(b"7 WHERE");
+    assert_eq!(line, format!("7 WHERE*{crc:04X}\n").into_bytes());
+    // Received with CR LF it still decodes; lowercase hex does not (a flipped
+    // case bit is a transmission error like any other).
+    let crlf = format!("7 WHERE*{crc:04X}\r");
+    assert_eq!(decode_line(crlf.as_bytes()), Ok("7 WHERE"));
+    let lower = format!("7 WHERE*{crc:04x}");
+    assert!(matches!(
+        decode_line(lower.as_bytes()),
+        Err(ProtocolError::BadChecksum(_))
+    ));
+}
+
+fn through_wire(body: &str) -> String {
+    let line = encode_line(body).expect("encodes");
+    assert_eq!(line.last(), Some(&b'\n'));
+    assert!(line.len() <= MAX_LINE, "{} bytes", line.len());
+    decode_line(&line[..line.len() - 1])
+        .expect("decodes")
+        .to_owned()
+}
+
+fn requests() -> Vec<Request> {
+    let target = [604.187, 56.152, -570.727, 42.991, 104.348, -51.261];
+    vec![
+        Request::Hello { version: 1 },
+        Request::Info,
+        Request::Heartbeat,
+        Request::Status,
+        Request::Where,
+        Request::Tool {
+            tool: [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
+        },
+        Request::Check {
+            kind: MotionKind::Joint,
+            target,
+        },
+        Request::Move {
+            kind: MotionKind::Linear,
+            target,
+            speed_mm_s: 250.0,
+        },
+        Request::Move {
+            kind: MotionKind::Joint,
+            target: [-1000.0, -1000.0, -700.0, -179.9999, 180.0, 180.0],
+            speed_mm_s: 0.5,
+        },
+        Request::Last,
+        Request::Stop,
+        Request::Stream { rate_hz: 200.0 },
+        Request::Arm,
+        Request::Fire {
+            power_w: 50.0,
+            duration_s: 1.5,
+        },
+        Request::LaserOff,
+        Request::LaserState,
+    ]
+}
+
+#[test]
+fn every_request_round_trips() {
+    for (i, req) in requests().into_iter().enumerate() {
+        let seq = [1u16, 2, 999, 65535][i % 4];
+        let body = req.encode(seq).expect("encodes");
+        let back = Request::decode(&through_wire(&body)).expect("decodes");
+        assert_eq!(back, (seq, req), "{body}");
+    }
+}
+
+#[test]
+fn only_motions_and_pulses_are_not_idempotent() {
+    for req in requests() {
+        let once = matches!(req, Request::Move { .. } | Request::Fire { .. });
+        assert_eq!(req.is_idempotent(), !once, "{}", req.verb());
+    }
+}
+
+fn status(enabled: bool, estop: bool, moving: bool, fault: Option<&str>) -> RobotStatus {
+    RobotStatus {
+        enabled,
+        estop,
+        moving,
+        fault: fault.map(str::to_owned),
+    }
+}
+
+#[test]
+fn every_controller_line_round_trips() {
+    let joints = [0.0, -74.145, 143.465, 53.879, 54.867, -0.005];
+    let lines = vec![
+        Incoming::Reply {
+            seq: 12,
+            body: ReplyBody::Ok(String::new()),
+        },
+        Incoming::Reply {
+            seq: 65535,
+            body: ReplyBody::Ok("1 0 0 -".into()),
+        },
+        Incoming::Reply {
+            seq: 3,
+            body: ReplyBody::Err {
+                code: 20,
+                message: "target out of reach by 12.000 mm".into(),
+            },
+        },
+        Incoming::MotionEnd {
+            seq: 4,
+            outcome: MotionOutcome::Done {
+                duration_s: 0.7,
+                joints,
+            },
+        },
+        Incoming::MotionEnd {
+            seq: 5,
+            outcome: MotionOutcome::Failed {
+                code: 13,
+                message: "stopped by the operator".into(),
+            },
+        },
+        Incoming::Status(status(false, true, false, Some("arm power off"))),
+        Incoming::Status(status(true, false, true, None)),
+        Incoming::Sample(Sample {
+            counter: 255,
+            value: Some((i16::MIN, i16::MAX, -1)),
+        }),
+        Incoming::Sample(Sample {
+            counter: 0,
+            value: None,
+        }),
+    ];
+    for msg in lines {
+        let body = msg.encode().expect("encodes");
+        assert_eq!(
+            Incoming::decode(&through_wire(&body)),
+            Ok(msg.clone()),
+            "{body}"
+        );
+    }
+}
+
+#[test]
+fn reply_payloads_round_trip() {
+    let w = WhereReply {
+        tcp: [-999.9999, 999.9999, -699.9999, -179.9999, 179.9999, 180.0],
+        joints: [-160.0, -137.5, 142.5, -270.0, 120.0, 270.0],
+        tool: [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
+        status: status(true, false, false, Some("collision sensor")),
+    };
+    let fields = w.encode().expect("encodes");
+    // A full WHERE reply with the longest numbers still fits in one line.
+    let body = format!("65535 OK {fields}");
+    assert!(body.len() + 6 <= MAX_LINE, "{} bytes", body.len() + 6);
+    assert_eq!(WhereReply::decode(&fields), Ok(w));
+
+    let info = InfoReply {
+        alpha_deg: 50.0,
+        rate_hz: 200.0,
+        fov_y_mm: 8.0,
+        fov_z_mm: 10.0,
+        laser_max_w: 2000.0,
+        watchdog_ms: 500.0,
+    };
+    assert_eq!(
+        InfoReply::decode(&info.encode().expect("encodes")),
+        Ok(info)
+    );
+
+    for last in [
+        LastReply::None,
+        LastReply::Running { seq: 9 },
+        LastReply::Ended {
+            seq: 9,
+            outcome: MotionOutcome::Done {
+                duration_s: 1.25,
+                joints: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+            },
+        },
+        LastReply::Ended {
+            seq: 10,
+            outcome: MotionOutcome::Failed {
+                code: 40,
+                message: "heartbeat lost".into(),
+            },
+        },
+    ] {
+        assert_eq!(
+            LastReply::decode(&last.encode().expect("encodes")),
+            Ok(last)
+        );
+    }
+
+    for s in [
+        LaserState::Off,
+        LaserState::Armed,
+        LaserState::Firing {
+            power_w: 50.0,
+            remaining_s: 0.25,
+        },
+    ] {
+        assert_eq!(parse_laser(&encode_laser(&s).expect("encodes")), Ok(s));
+    }
+    assert_eq!(
+        parse_status("0 1 0 E-stop circuit open"),
+        Ok(status(false, true, false, Some("E-stop circuit open")))
+    );
+}
+
+#[test]
+fn numbers_travel_with_four_decimals_and_never_as_nan() {
+    let req = Request::Move {
+        kind: MotionKind::Linear,
+        target: [1.000_04, 2.000_06, 3.0, 4.0, 5.0, 6.0],
+        speed_mm_s: 10.0,
+    };
+    let (_, back) = Request::decode(&req.encode(1).expect("encodes")).expect("decodes");
+    let Request::Move { target, .. } = back else {
+        panic!("{back:?}")
+    };
+    assert_eq!(target[0], 1.0);
+    assert_eq!(target[1], 2.0001);
+    let nan = Request::Tool {
+        tool: [f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0],
+    };
+    assert!(matches!(
+        nan.encode(1),
+        Err(ProtocolError::Unencodable { .. })
+    ));
+    // "NaN" and "inf" on the wire are refused too.
+    for bad in ["1 TOOL NaN 0 0 0 0 0", "1 TOOL inf 0 0 0 0 0"] {
+        assert!(matches!(
+            Request::decode(bad),
+            Err((Some(1), ProtocolError::BadField { .. }))
+        ));
+    }
+}
+
+#[test]
+fn a_sample_line_is_21_bytes_and_keeps_micrometres() {
+    let s = Sample::from_mm(7, Some((0.4604, -1.2316, 0.949)));
+    assert_eq!(s.value, Some((460, -1232, 95)));
+    let line = encode_line(&s.encode()).expect("encodes");
+    assert_eq!(line.len(), SAMPLE_LINE_BYTES);
+    let (ys, zs, rho) = s.to_mm().expect("valid");
+    assert!((ys - 0.460).abs() < 1e-12 && (zs + 1.232).abs() < 1e-12 && (rho - 0.95).abs() < 1e-12);
+    // 200 samples/s of 21 bytes in 10-bit characters (8N1) on 115200 baud:
+    // 4200 of 11520 bytes/s, 36 %.
+    let share = 200.0 * SAMPLE_LINE_BYTES as f64 / (115_200.0 / 10.0);
+    assert!((share - 0.3646).abs() < 1e-3, "{share}");
+    // Out of the format's range, or not finite: seam lost, never a wrapped value.
+    assert_eq!(Sample::from_mm(1, Some((33.0, 0.0, 0.0))).value, None);
+    assert_eq!(Sample::from_mm(1, Some((0.0, f64::NAN, 0.0))).value, None);
+    assert_eq!(Sample::from_mm(1, Some((0.0, 0.0, 327.68))).value, None);
+    assert_eq!(
+        Sample::from_mm(1, Some((-32.767, 32.767, -180.0))).value,
+        Some((-32767, 32767, -18000))
+    );
+}
+
+#[test]
+fn every_single_bit_error_is_caught() {
+    // CRC-16 detects every single-bit error; the framing catches the rest
+    // (a flipped `*`, a byte turned non-printable).
+    let line = encode_line("123 MOVE L 650.0000 0.0000 -600.0000 0.0000 180.0000 0.0000 50.0000")
+        .expect("encodes");
+    let raw = &line[..line.len() - 1];
+    let mut crc_mismatches = 0;
+    for i in 0..raw.len() {
+        for bit in 0..8 {
+            let mut bad = raw.to_vec();
+            bad[i] ^= 1 << bit;
+            match decode_line(&bad) {
+                Ok(body) => panic!("bit {bit} of byte {i} slipped through: {body}"),
+                Err(ProtocolError::CrcMismatch { .. }) => crc_mismatches += 1,
+                Err(_) => {}
+            }
+        }
+    }
+    assert!(crc_mismatches > raw.len() * 4, "{crc_mismatches}");
+}
+
+#[test]
+fn malformed_lines_say_what_is_wrong() {
+    type Check = fn(&ProtocolError) -> bool;
+    let cases: Vec<(&[u8], Check)> = vec![
+        (b"", |e| matches!(e, ProtocolError::Empty)),
+        (b"7 WHERE", |e| matches!(e, ProtocolError::NoChecksum)),
+        (b"7 WHERE*12G4", |e| {
+            matches!(e, ProtocolError::BadChecksum(_))
+        }),
+        (b"7 WHERE*123", |e| {
+            matches!(e, ProtocolError::BadChecksum(_))
+        }),
+        (b"7 WHERE*00000", |e| {
+            matches!(e, ProtocolError::BadChecksum(_))
+        }),
+        (b"7 WH\x01ERE*0000", |e| {
+            matches!(e, ProtocolError::BadByte { column: 5, byte: 1 })
+        }),
+        (b"7 W\xC3\xA9*0000", |e| {
+            matches!(e, ProtocolError::BadByte { column: 4, .. })
+        }),
+        (b"7 WHERE*0000", |e| {
+            matches!(e, ProtocolError::CrcMismatch { received: 0, .. })
+        }),
+    ];
+    for (raw, ok) in cases {
+        let e = decode_line(raw).expect_err("must fail");
+        assert!(ok(&e), "{:?}: {e}", String::from_utf8_lossy(raw));
+    }
+    // Bodies the encoder refuses: a star, a control character, too long.
+    assert!(matches!(
+        encode_line("1 STOP*"),
+        Err(ProtocolError::BadByte { column: 7, .. })
+    ));
+    assert!(matches!(
+        encode_line("1 ST\tOP"),
+        Err(ProtocolError::BadByte { .. })
+    ));
+    assert!(matches!(
+        encode_line(&"X".repeat(MAX_LINE)),
+        Err(ProtocolError::TooLong { .. })
+    ));
+}
+
+#[test]
+fn sequence_numbers_are_1_to_65535_in_decimal() {
+    for good in ["1", "65535", "00042"] {
+        let body = format!("{good} STOP");
+        assert!(Request::decode(&body).is_ok(), "{body}");
+    }
+    for bad in ["0", "65536", "-1", "+5", "0x10", "123456", "1e3", "STOP"] {
+        let body = format!("{bad} STOP");
+        assert!(
+            matches!(
+                Request::decode(&body),
+                Err((None, ProtocolError::BadSeq(_)))
+            ),
+            "{body}"
+        );
+        let reply = format!("{bad} OK");
+        assert!(Incoming::decode(&reply).is_err(), "{reply}");
+    }
+    // A readable sequence number with a bad verb keeps the number, so the
+    // controller can answer ERR to it.
+    assert!(matches!(
+        Request::decode("17 JUMP 1 2 3"),
+        Err((Some(17), ProtocolError::Unknown { kind: "verb", .. }))
+    ));
+    assert!(matches!(
+        Request::decode("17 STOP now"),
+        Err((Some(17), ProtocolError::Trailing(_)))
+    ));
+    assert!(matches!(
+        Request::decode("17 MOVE L 1 2 3"),
+        Err((Some(17), ProtocolError::Missing { field: "yaw", .. }))
+    ));
+    assert!(matches!(
+        Request::decode("17 MOVE Q 1 2 3 4 5 6 7"),
+        Err((Some(17), ProtocolError::BadField { field: "kind", .. }))
+    ));
+}
+
+#[test]
+fn events_and_replies_that_do_not_parse_are_errors() {
+    for bad in [
+        "Q 1 2",
+        "D 5 0.7 1 2 3",
+        "X 5",
+        "E 1 0 0",
+        "E 2 0 0 -",
+        "S0",
+        "S00L0",
+        "S0012341234123",
+        "S00123412341234Z",
+        "S0012341234123G",
+        "12 MAYBE",
+        "12",
+        "12 ERR x nope",
+    ] {
+        assert!(Incoming::decode(bad).is_err(), "{bad}");
+    }
+}
+
+#[test]
+fn the_framer_skips_over_long_lines_and_keeps_going() {
+    let good = encode_line("5 OK").expect("encodes");
+    let mut stream = Vec::new();
+    stream.extend_from_slice(&good);
+    stream.extend(std::iter::repeat_n(b'A', 3 * MAX_LINE));
+    stream.push(b'\n');
+    stream.extend_from_slice(&good);
+    // Exactly at the limit is fine; one byte more is not.
+    let at_limit = vec![b'B'; MAX_LINE - 1];
+    stream.extend_from_slice(&at_limit);
+    stream.push(b'\n');
+    stream.extend(std::iter::repeat_n(b'C', MAX_LINE));
+    stream.push(b'\n');
+    stream.extend_from_slice(b"no newline at the end");
+    let mut r = LineReader::new(&stream[..]);
+    let body = good[..good.len() - 1].to_vec();
+    assert_eq!(r.read_frame().expect("read"), Frame::Line(body.clone()));
+    assert_eq!(
+        r.read_frame().expect("read"),
+        Frame::TooLong {
+            len: 3 * MAX_LINE + 1
+        }
+    );
+    assert_eq!(r.read_frame().expect("read"), Frame::Line(body));
+    assert_eq!(r.read_frame().expect("read"), Frame::Line(at_limit));
+    assert_eq!(
+        r.read_frame().expect("read"),
+        Frame::TooLong { len: MAX_LINE + 1 }
+    );
+    assert_eq!(r.read_frame().expect("read"), Frame::Eof);
+    assert!(matches!(
+        decode_line(&[b'D'; MAX_LINE]),
+        Err(ProtocolError::TooLong { .. })
+    ));
+}
+
+/// A reader that hands out its bytes in small, seeded pieces, with read
+/// timeouts in between, as a serial port does.
+struct Trickle {
+    data: Vec<u8>,
+    at: usize,
+    rng: ChaCha8Rng,
+}
+
+impl std::io::Read for Trickle {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.rng.random_bool(0.2) {
+            return Err(std::io::ErrorKind::TimedOut.into());
+        }
+        let n = self
+            .rng
+            .random_range(1..=7)
+            .min(buf.len())
+            .min(self.data.len() - self.at);
+        buf[..n].copy_from_slice(&self.data[self.at..self.at + n]);
+        self.at += n;
+        Ok(n)
+    }
+}
+
+#[test]
+fn the_framer_survives_timeouts_and_split_reads() {
+    let bodies = ["1 OK", "S00FFFF0001FFFE", "E 1 0 0 -", "2 ERR 3 busy"];
+    let mut data = Vec::new();
+    for b in bodies {
+        data.extend(encode_line(b).expect("encodes"));
+    }
+    let mut r = LineReader::new(Trickle {
+        data,
+        at: 0,
+        rng: ChaCha8Rng::seed_from_u64(3),
+    });
+    let mut got = Vec::new();
+    loop {
+        match r.read_frame() {
+            Ok(Frame::Line(l)) => got.push(decode_line(&l).expect("valid").to_owned()),
+            Ok(Frame::Eof) => break,
+            Ok(other) => panic!("{other:?}"),
+            Err(e) => assert_eq!(e.kind(), std::io::ErrorKind::TimedOut),
+        }
+    }
+    assert_eq!(got, bodies);
+}
+
+#[test]
+fn messages_are_made_safe_for_a_line() {
+    assert_eq!(
+        clean_message("  Kollision *Achse 5*  "),
+        "Kollision ?Achse 5?"
+    );
+    assert_eq!(clean_message(""), "-");
+    assert_eq!(clean_message(&"x".repeat(500)).len(), 96);
+    let reply = Incoming::Reply {
+        seq: 1,
+        body: ReplyBody::Err {
+            code: 12,
+            message: "Störung\n*".into(),
+        },
+    };
+    let body = reply.encode().expect("encodes");
+    assert!(encode_line(&body).is_ok(), "{body}");
+}
+
+/// A random line: mostly mutations of valid ones, sometimes raw bytes.
+fn random_line(rng: &mut ChaCha8Rng, valid: &[Vec<u8>]) -> Vec<u8> {
+    let mut line = valid[rng.random_range(0..valid.len())].clone();
+    match rng.random_range(0..5) {
+        0 => {
+            let n = rng.random_range(0..400);
+            line = (0..n).map(|_| rng.random()).collect();
+        }
+        1 => {
+            for _ in 0..rng.random_range(1..4) {
+                let i = rng.random_range(0..line.len());
+                line[i] ^= 1 << rng.random_range(0..8);
+            }
+        }
+        2 => line.truncate(rng.random_range(0..line.len())),
+        3 => {
+            let other = &valid[rng.random_range(0..valid.len())];
+            let cut = rng.random_range(0..line.len());
+            line.truncate(cut);
+            line.extend_from_slice(&other[rng.random_range(0..other.len())..]);
+        }
+        _ => {
+            let i = rng.random_range(0..=line.len());
+            line.insert(i, rng.random_range(0x20..0x7F));
+        }
+    }
+    line
+}
+
+#[test]
+fn fuzz_random_bytes_never_panic_and_never_pass_a_bad_crc() {
+    let mut valid: Vec<Vec<u8>> = requests()
+        .iter()
+        .enumerate()
+        .map(|(i, r)| encode_line(&r.encode(i as u16 + 1).expect("encodes")).expect("encodes"))
+        .collect();
+    for body in [
+        "3 OK 1 0 0 -",
+        "S1100220033FFFE",
+        "D 4 0.7 1 2 3 4 5 6",
+        "E 0 1 0 -",
+    ] {
+        valid.push(encode_line(body).expect("encodes"));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(0x5EED);
+    let (mut decoded, mut rejected) = (0usize, 0usize);
+    let mut stream = Vec::new();
+    for _ in 0..20_000 {
+        let line = random_line(&mut rng, &valid);
+        let raw = line.strip_suffix(b"\n").unwrap_or(&line);
+        match decode_line(raw) {
+            Ok(body) => {
+                decoded += 1;
+                // Whatever passed the CRC must be a body the CRC vouches for.
+                let crc = crc16(body.as_bytes());
+                assert!(raw.ends_with(format!("*{crc:04X}").as_bytes()));
+                let _ = Request::decode(body);
+                let _ = Incoming::decode(body);
+            }
+            Err(_) => rejected += 1,
+        }
+        stream.extend_from_slice(&line);
+        if rng.random_bool(0.5) {
+            stream.push(b'\n');
+        }
+    }
+    assert!(rejected > decoded, "{rejected} rejected, {decoded} decoded");
+    // The same bytes as one stream through the framer: every frame is at
+    // most MAX_LINE, and nothing panics.
+    let mut r = LineReader::new(&stream[..]);
+    let mut frames = 0;
+    loop {
+        match r.read_frame().expect("in memory") {
+            Frame::Line(l) => {
+                assert!(l.len() < MAX_LINE);
+                if let Ok(body) = decode_line(&l) {
+                    let _ = Incoming::decode(body);
+                }
+                frames += 1;
+            }
+            Frame::TooLong { len } => assert!(len > MAX_LINE - 1),
+            Frame::Eof => break,
+        }
+    }
+    assert!(frames > 1000, "{frames}");
+    // The analyzer's codec too.
+    for _ in 0..20_000 {
+        let n = rng.random_range(0..120);
+        let mut raw: Vec<u8> = (0..n).map(|_| rng.random_range(0x20..0x80)).collect();
+        if rng.random_bool(0.5) {
+            raw.insert(0, b'$');
+        }
+        if let Ok(fields) = decode_sentence(&raw) {
+            let _ = AnalyzerReply::decode(&fields);
+            let _ = AnalyzerRequest::decode(&fields);
+        }
+    }
+}
+
+#[test]
+fn analyzer_sentences_round_trip_with_their_checksum() {
+    // XOR by hand: 'A' ^ 'B' = 0x41 ^ 0x42 = 0x03.
+    assert_eq!(xor_checksum(b"AB"), 0x03);
+    // 0x41 ^ 0x2C (',') ^ 0x42 = 0x2F.
+    assert_eq!(
+        encode_sentence(&["A", "B"]).expect("ok"),
+        b"$A,B*2F\r\n".to_vec()
+    );
+    for req in [
+        AnalyzerRequest::Info { id: 0 },
+        AnalyzerRequest::Measure { id: 99 },
+    ] {
+        let s = req.encode();
+        let fields = decode_sentence(s.strip_suffix(b"\n").expect("lf")).expect("decodes");
+        assert_eq!(AnalyzerRequest::decode(&fields), Ok(req));
+    }
+    let replies = [
+        AnalyzerReply::Info {
+            id: 1,
+            info: AnalyzerInfo {
+                rated_power_w: 200.0,
+                half_aperture_mm: 5.0,
+            },
+        },
+        AnalyzerReply::Beam {
+            id: 2,
+            d4s_x_um: 312.4,
+            d4s_y_um: 298.1,
+            centroid_x_mm: -0.0123,
+            centroid_y_mm: 1.5,
+            power_w: 50.0,
+        },
+        AnalyzerReply::Error {
+            id: 3,
+            error: DeviceError::NoBeam,
+        },
+        AnalyzerReply::Error {
+            id: 4,
+            error: DeviceError::Saturated {
+                power_w: 400.0,
+                rated_w: 200.0,
+            },
+        },
+        AnalyzerReply::Error {
+            id: 5,
+            error: DeviceError::BeamOutside {
+                offset_mm: 4.9,
+                footprint_mm: 0.6,
+                half_aperture_mm: 5.0,
+            },
+        },
+    ];
+    for r in replies {
+        let s = r.encode();
+        assert!(s.len() <= 82, "{}", String::from_utf8_lossy(&s));
+        let fields = decode_sentence(s.strip_suffix(b"\n").expect("lf")).expect("decodes");
+        assert_eq!(AnalyzerReply::decode(&fields), Ok(r));
+    }
+    let mut bad = AnalyzerRequest::Measure { id: 7 }.encode();
+    bad[2] ^= 0x01;
+    assert!(matches!(
+        decode_sentence(bad.strip_suffix(b"\r\n").expect("crlf")),
+        Err(SentenceError::Checksum { .. })
+    ));
+    assert!(matches!(
+        decode_sentence(b"MEAS,1*00"),
+        Err(SentenceError::Framing(_))
+    ));
+    assert!(matches!(
+        decode_sentence(&[b'$'; 100]),
+        Err(SentenceError::TooLong { .. })
+    ));
+    assert!(matches!(
+        encode_sentence(&["ERR", "1,2"]),
+        Err(SentenceError::BadByte(b','))
+    ));
+    assert!(AnalyzerRequest::decode(&["MEAS".into(), "100".into()]).is_err());
+}
