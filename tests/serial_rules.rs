@@ -15,13 +15,15 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use seampilot::backend::StopSignal;
-use seampilot::backend::devices::{DeviceError, MotionKind, MoveRequest, Robot};
+use seampilot::backend::devices::{
+    DeviceError, MotionKind, MoveRequest, Robot, SeamSensor, SensorInfo,
+};
 use seampilot::backend::serial::protocol::{
     Frame, Incoming, InfoReply, LineReader, MotionOutcome, ReplyBody, Request, Sample, decode_line,
     encode_line,
 };
 use seampilot::backend::serial::{
-    Connector, Halves, Link, LinkTimings, SerialConfig, SerialRobot, open_cell_with,
+    Connector, Halves, Link, LinkTimings, SerialConfig, SerialRobot, SerialSensor, open_cell_with,
 };
 use seampilot::geometry::{Location, RobotModel};
 
@@ -289,19 +291,23 @@ fn a_motion_the_controller_never_got_fails_clearly_and_is_not_resent() {
 
 #[test]
 fn a_lost_motion_end_is_found_with_last() {
-    // The OK arrives, the D is lost; LAST says the motion is done.
+    // The OK arrives, a sample taken during the motion follows, the D is
+    // lost; LAST says the motion is done. The sample from before standstill
+    // must not be the next reading.
     let moved = Arc::new(Mutex::new(0u16));
     let m = Arc::clone(&moved);
-    let (mut robot, _link, log2) = open(
+    let (mut robot, link, log) = open(
         Box::new(move |seq, req, r| match req {
             Request::Move { .. } => {
                 *m.lock().expect("m") = seq;
                 r.ok(seq, "");
+                r.send(&sample(1, 111));
                 Act::Done
             }
             Request::Last => {
                 let s = *m.lock().expect("m");
                 r.ok(seq, &format!("{s} DONE 0.5 1 2 3 4 5 6"));
+                r.send(&sample(2, 222));
                 Act::Done
             }
             _ => Act::Default,
@@ -311,8 +317,11 @@ fn a_lost_motion_end_is_found_with_last() {
     let report = robot.move_to(&a_move()).expect("found through LAST");
     assert_eq!(report.joints, JOINTS);
     assert!((report.duration_s - 0.5).abs() < 1e-12);
-    assert_eq!(count(&log2, "MOVE"), 1);
-    assert!(count(&log2, "LAST") >= 1);
+    assert_eq!(count(&log, "MOVE"), 1);
+    assert!(count(&log, "LAST") >= 1);
+    let mut sensor = SerialSensor::new(link, SensorInfo::default());
+    let p = sensor.read().expect("a sample").point.expect("valid");
+    assert!((p.ys_mm - 0.222).abs() < 1e-12, "{p:?}");
 }
 
 #[test]

@@ -425,6 +425,23 @@ impl Link {
         lock(&self.sh.status).clone()
     }
 
+    /// Send an idempotent request (retried after timeouts) and return the
+    /// fields after `OK`: for diagnostics, status panels and benchmarks.
+    /// Motions and laser pulses go through the robot and laser drivers only.
+    ///
+    /// # Errors
+    /// A motion or pulse request; the controller's `ERR`; no reply; the line is down.
+    pub fn query(&self, req: &Request) -> Result<String, DeviceError> {
+        if !req.is_idempotent() {
+            return Err(DeviceError::Protocol(format!(
+                "{} starts something and is sent by its driver only, not as a query, on {}",
+                req.verb(),
+                self.sh.port
+            )));
+        }
+        self.sh.request(req)
+    }
+
     /// The controller's `INFO` from the last handshake.
     #[must_use]
     pub fn info(&self) -> Option<InfoReply> {
@@ -578,6 +595,16 @@ impl Shared {
         }
     }
 
+    /// Discard the buffered samples: the motion has ended (learned some
+    /// other way than its `D` line), so they may predate standstill.
+    pub(super) fn flush_samples(&self) {
+        let mut q = lock(&self.samples);
+        self.stats
+            .samples_flushed
+            .fetch_add(q.buf.len() as u64, Ordering::Relaxed);
+        q.buf.clear();
+    }
+
     /// The next sensor sample from the buffer, waiting up to `timeout`.
     pub(super) fn next_sample(&self, timeout: Duration) -> Result<Stamped, DeviceError> {
         let deadline = Instant::now() + timeout;
@@ -660,13 +687,7 @@ impl Shared {
             Incoming::MotionEnd { seq, outcome } => {
                 // Every sample after a motion's end was taken at standstill;
                 // the ones before it are of no use to anyone who waited.
-                {
-                    let mut q = lock(&self.samples);
-                    self.stats
-                        .samples_flushed
-                        .fetch_add(q.buf.len() as u64, Ordering::Relaxed);
-                    q.buf.clear();
-                }
+                self.flush_samples();
                 let waiter = lock(&self.motions).remove(&seq);
                 match waiter {
                     Some(tx) => {

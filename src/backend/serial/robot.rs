@@ -54,6 +54,13 @@ impl SerialRobot {
         DeviceError::Protocol(format!("{what}: {e} on {}", self.link.port()))
     }
 
+    /// An outcome learned from `LAST`: the samples buffered so far may
+    /// predate standstill (the `D` line that flushes them was lost).
+    fn outcome_from_last(&self, o: MotionOutcome) -> Result<MoveReport, DeviceError> {
+        self.link.sh.flush_samples();
+        self.outcome(o)
+    }
+
     fn outcome(&self, o: MotionOutcome) -> Result<MoveReport, DeviceError> {
         match o {
             MotionOutcome::Done { duration_s, joints } => Ok(MoveReport { joints, duration_s }),
@@ -120,7 +127,7 @@ impl SerialRobot {
                     Ok(Resolution::Running) => Ok(None),
                     Ok(Resolution::Ended(o)) => {
                         sh.forget_motion(seq);
-                        self.outcome(o).map(Some)
+                        self.outcome_from_last(o).map(Some)
                     }
                     Ok(Resolution::NotReceived) => {
                         sh.forget_motion(seq);
@@ -191,7 +198,12 @@ impl SerialRobot {
                     Ok(Resolution::Running) => {}
                     Ok(Resolution::Ended(o)) => {
                         sh.forget_motion(seq);
-                        return self.outcome(o);
+                        return self.outcome_from_last(o);
+                    }
+                    Ok(Resolution::NotReceived) if stopped_at.is_some() => {
+                        // STOP overtook a motion that never arrived: nothing moved.
+                        sh.forget_motion(seq);
+                        return Err(DeviceError::Stopped);
                     }
                     Ok(Resolution::NotReceived) => {
                         sh.forget_motion(seq);
@@ -242,7 +254,10 @@ impl Robot for SerialRobot {
             sh.forget_motion(seq);
             return Err(e);
         }
-        if let Some(report) = self.await_acceptance(seq, &reply, &motion)? {
+        let accepted = self.await_acceptance(seq, &reply, &motion);
+        // Whatever came of it, nobody waits for that OK any more.
+        sh.forget_reply(seq);
+        if let Some(report) = accepted? {
             return Ok(report);
         }
         self.await_end(seq, &motion)

@@ -218,6 +218,26 @@ impl Ctl {
         false
     }
 
+    fn where_reply(&self) -> ReplyBody {
+        // The robot's lock is released before the motion slot is taken.
+        let state = lock(&self.robot).state();
+        match state {
+            Ok(st) => {
+                let mut status = st.status;
+                status.moving = lock(&self.motion).running.is_some();
+                WhereReply {
+                    tcp: st.tcp.decompose().to_array(),
+                    joints: st.joints,
+                    tool: st.tool.decompose().to_array(),
+                    status,
+                }
+                .encode()
+                .map_or_else(|e| internal(&e), ok)
+            }
+            Err(e) => err(&e),
+        }
+    }
+
     /// Answer one request; `None` when the handler has replied itself.
     fn handle(&self, seq: u16, req: Request) -> Option<ReplyBody> {
         Some(match req {
@@ -239,21 +259,7 @@ impl Ctl {
                 info.encode().map_or_else(|e| internal(&e), ok)
             }
             Request::Heartbeat | Request::Status => ok(protocol::encode_status(&self.status())),
-            Request::Where => match lock(&self.robot).state() {
-                Ok(st) => {
-                    let mut status = st.status;
-                    status.moving = lock(&self.motion).running.is_some();
-                    WhereReply {
-                        tcp: st.tcp.decompose().to_array(),
-                        joints: st.joints,
-                        tool: st.tool.decompose().to_array(),
-                        status,
-                    }
-                    .encode()
-                    .map_or_else(|e| internal(&e), ok)
-                }
-                Err(e) => err(&e),
-            },
+            Request::Where => self.where_reply(),
             Request::Tool { tool } => {
                 if lock(&self.motion).running.is_some() {
                     ReplyBody::Err {
