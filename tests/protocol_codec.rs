@@ -695,3 +695,40 @@ fn analyzer_sentences_round_trip_with_their_checksum() {
     ));
     assert!(AnalyzerRequest::decode(&["MEAS".into(), "100".into()]).is_err());
 }
+
+#[test]
+fn the_session_in_docs_protocol_md_decodes() {
+    let doc = include_str!("../docs/protocol.md");
+    let session = doc
+        .split("## A session")
+        .nth(1)
+        .and_then(|s| s.split("```text").nth(1))
+        .and_then(|s| s.split("```").next())
+        .expect("a session block");
+    let mut lines = 0;
+    for l in session.lines().filter(|l| !l.trim().is_empty()) {
+        let (dir, raw) = l.split_at(2);
+        let body = decode_line(raw.as_bytes()).unwrap_or_else(|e| panic!("{l}: {e}"));
+        match dir {
+            "> " => {
+                // The last request is the documented bad one.
+                let r = Request::decode(body);
+                assert!(
+                    r.is_ok() || body.starts_with("10 MOVE L 1 2 3"),
+                    "{l}: {r:?}"
+                );
+            }
+            "< " => {
+                Incoming::decode(body).unwrap_or_else(|e| panic!("{l}: {e}"));
+            }
+            _ => panic!("{l}"),
+        }
+        lines += 1;
+    }
+    assert_eq!(lines, 25);
+    // The sample explained in the text.
+    let Ok(Incoming::Sample(s)) = Incoming::decode("S2401CCFB30005F") else {
+        panic!("sample")
+    };
+    assert_eq!((s.counter, s.value), (0x24, Some((460, -1232, 95))));
+}

@@ -86,12 +86,25 @@ impl SerialConfig {
 /// # Errors
 /// A port cannot be opened, or a device does not answer its handshake.
 pub fn open_serial_cell(cfg: &SerialConfig, stop: StopSignal) -> Result<Cell, DeviceError> {
+    open_serial_cell_and_link(cfg, stop).map(|(cell, _)| cell)
+}
+
+/// [`open_serial_cell`], also returning the controller [`Link`]: its
+/// connection state ([`Link::is_up`]), counters, cached status and queries,
+/// for the backend's status snapshots.
+///
+/// # Errors
+/// A port cannot be opened, or a device does not answer its handshake.
+pub fn open_serial_cell_and_link(
+    cfg: &SerialConfig,
+    stop: StopSignal,
+) -> Result<(Cell, Link), DeviceError> {
     let controller = Box::new(PortConnector::new(&cfg.port, cfg.baud));
     let analyzer = cfg
         .analyzer_port
         .as_deref()
         .map(|p| Box::new(PortConnector::new(p, cfg.analyzer_baud)) as Box<dyn Connector>);
-    open_cell_with(controller, analyzer, cfg, stop).map(|(cell, _)| cell)
+    open_cell_with(controller, analyzer, cfg, stop)
 }
 
 /// Open a cell over the given connectors (ports in [`SerialConfig`] are not
