@@ -212,7 +212,9 @@ fn stop_latency(c: &mut Criterion) {
                     let at = fake.stops.recv().expect("STOP arrives");
                     total += at - t;
                     stop.clear();
-                    thread::sleep(Duration::from_millis(5));
+                    // Long enough for the heartbeat thread to see the lowered
+                    // signal (else the next raise waits for the 0.1 s repeat).
+                    thread::sleep(Duration::from_millis(15));
                 }
                 total
             });
@@ -248,6 +250,7 @@ fn stop_latency(c: &mut Criterion) {
                     total += at - t;
                     thread::sleep(Duration::from_millis(3));
                     stop.clear();
+                    thread::sleep(Duration::from_millis(12));
                 }
                 total
             });

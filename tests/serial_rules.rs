@@ -465,27 +465,95 @@ fn stop_goes_out_the_moment_the_signal_is_raised() {
     let e = robot.move_to(&a_move()).expect_err("stopped");
     assert!(matches!(e, DeviceError::Stopped), "{e:?}");
     let raised = raiser.join().expect("raiser");
-    let stops: Vec<Instant> = log
-        .lock()
-        .expect("log")
-        .iter()
-        .filter(|(_, _, r)| *r == Request::Stop)
-        .map(|(t, _, _)| *t)
-        .collect();
-    // Exactly one STOP for one raise (the heartbeat thread and move_to share it).
-    assert_eq!(stops.len(), 1, "{stops:?}");
-    assert!(stops[0] >= raised);
+    let stops = stop_times(&log);
+    // One STOP for the raise (the heartbeat thread and move_to share it);
+    // a repeat only comes a heartbeat period (0.1 s) later.
+    assert!(!stops.is_empty() && stops[0] >= raised, "{stops:?}");
+    assert!(
+        stops
+            .iter()
+            .skip(1)
+            .all(|t| *t - stops[0] >= Duration::from_millis(90)),
+        "{stops:?}"
+    );
     eprintln!(
         "STOP on the fake's side {:?} after the raise",
         stops[0] - raised
     );
-    assert_eq!(link.counters().stops_sent, 1);
     // While STOP stays raised, no new motion starts.
     assert!(matches!(
         robot.move_to(&a_move()),
         Err(DeviceError::Stopped)
     ));
     assert_eq!(count(&log, "MOVE"), 1);
+    assert!(link.counters().stops_sent >= 1);
+}
+
+fn stop_times(log: &Log) -> Vec<Instant> {
+    log.lock()
+        .expect("log")
+        .iter()
+        .filter(|(_, _, r)| *r == Request::Stop)
+        .map(|(t, _, _)| *t)
+        .collect()
+}
+
+#[test]
+fn a_lost_stop_is_repeated_while_the_signal_stays_raised() {
+    // The first STOP line is lost on the way; the controller stops on the
+    // repeat one heartbeat period later, and move_to reports Stopped.
+    let state = Arc::new(Mutex::new((None::<u16>, 0usize)));
+    let st = Arc::clone(&state);
+    let stop = StopSignal::new();
+    let (mut robot, _link, log) = open(
+        Box::new(move |seq, req, r| match req {
+            Request::Move { .. } => {
+                st.lock().expect("st").0 = Some(seq);
+                r.ok(seq, "");
+                Act::Done
+            }
+            Request::Stop => {
+                let mut g = st.lock().expect("st");
+                g.1 += 1;
+                if g.1 == 1 {
+                    return Act::Done; // lost: no reply, the arm keeps moving
+                }
+                r.ok(seq, "");
+                if let Some(m) = g.0.take() {
+                    r.send(&Incoming::MotionEnd {
+                        seq: m,
+                        outcome: MotionOutcome::Failed {
+                            code: 13,
+                            message: "stopped".into(),
+                        },
+                    });
+                }
+                Act::Done
+            }
+            Request::Last => {
+                let m = st.lock().expect("st").0.unwrap_or(0);
+                r.ok(seq, &format!("{m} RUN"));
+                Act::Done
+            }
+            _ => Act::Default,
+        }),
+        stop.clone(),
+    );
+    let s2 = stop.clone();
+    thread::spawn(move || {
+        thread::sleep(Duration::from_millis(50));
+        s2.raise();
+    });
+    let e = robot.move_to(&a_move()).expect_err("stopped");
+    assert!(matches!(e, DeviceError::Stopped), "{e:?}");
+    let stops = stop_times(&log);
+    assert!(stops.len() >= 2, "{stops:?}");
+    let gap = stops[1] - stops[0];
+    assert!(gap >= Duration::from_millis(90), "{gap:?}");
+    // Raised for another half second: a STOP every 0.1 s, no more.
+    thread::sleep(Duration::from_millis(500));
+    let n = stop_times(&log).len();
+    assert!((5..=9).contains(&n), "{n}");
 }
 
 #[test]
@@ -500,13 +568,17 @@ fn stop_goes_out_even_when_nobody_is_moving() {
     while count(&log, "STOP") == 0 && t.elapsed() < Duration::from_secs(2) {
         thread::sleep(Duration::from_millis(1));
     }
-    assert_eq!(count(&log, "STOP"), 1);
-    // Lowered and raised again: a second STOP.
+    assert!(count(&log, "STOP") >= 1);
+    // Lowered and raised again: STOP goes out again at once.
     stop.clear();
     thread::sleep(Duration::from_millis(20));
+    let before = count(&log, "STOP");
     stop.raise();
-    thread::sleep(Duration::from_millis(50));
-    assert_eq!(count(&log, "STOP"), 2);
+    let t = Instant::now();
+    while count(&log, "STOP") == before && t.elapsed() < Duration::from_secs(2) {
+        thread::sleep(Duration::from_millis(1));
+    }
+    assert!(t.elapsed() < Duration::from_millis(80), "{:?}", t.elapsed());
 }
 
 #[test]

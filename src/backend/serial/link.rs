@@ -6,7 +6,8 @@
 //! [`StopSignal`] every couple of milliseconds, so STOP goes out at once
 //! whatever the backend is doing. When the line fails (end of stream, an I/O
 //! error) the reader reconnects with capped exponential backoff and
-//! re-runs the handshake.
+//! re-runs the handshake. While STOP stays raised, STOP is repeated every
+//! heartbeat period.
 
 use std::collections::{HashMap, VecDeque};
 use std::io::{self, Read, Write};
@@ -249,8 +250,8 @@ enum Waiter {
 
 /// What a waiting request receives.
 pub(super) enum Answer {
-    /// The reply.
-    Body(ReplyBody),
+    /// The reply, and how many samples had arrived before it.
+    Body(ReplyBody, u64),
     /// The line failed while waiting.
     Down,
 }
@@ -268,12 +269,16 @@ pub(super) enum MotionEvent {
 pub(super) struct Stamped {
     pub sample: Sample,
     pub t_s: f64,
+    /// Its place in the order of arrival (0, 1, 2, …).
+    pub arrival: u64,
 }
 
 #[derive(Default)]
 struct SampleQueue {
     buf: VecDeque<Stamped>,
     last_counter: Option<u8>,
+    /// Samples that have arrived so far.
+    arrivals: u64,
 }
 
 pub(super) struct Shared {
@@ -294,7 +299,8 @@ pub(super) struct Shared {
     up: AtomicBool,
     shutdown: AtomicBool,
     resync: AtomicBool,
-    stop_sent: AtomicBool,
+    /// When STOP was last sent during the current raise (`None`: lowered).
+    last_stop: Mutex<Option<Instant>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -372,7 +378,7 @@ impl Link {
             up: AtomicBool::new(true),
             shutdown: AtomicBool::new(false),
             resync: AtomicBool::new(false),
-            stop_sent: AtomicBool::new(false),
+            last_stop: Mutex::new(None),
         });
         let link = Self {
             sh: Arc::clone(&sh),
@@ -511,6 +517,12 @@ impl Shared {
     /// sequence number after each timeout, up to `retries` times. Returns the
     /// fields after `OK`.
     pub(super) fn request(&self, req: &Request) -> Result<String, DeviceError> {
+        self.request_marked(req).map(|(fields, _)| fields)
+    }
+
+    /// [`Self::request`], also returning how many samples had arrived before
+    /// the reply (for [`Self::flush_samples_before`]).
+    pub(super) fn request_marked(&self, req: &Request) -> Result<(String, u64), DeviceError> {
         let attempts = if req.is_idempotent() {
             1 + self.timings.retries
         } else {
@@ -534,8 +546,8 @@ impl Shared {
                 return Err(e);
             }
             match rx.recv_timeout(timeout) {
-                Ok(Answer::Body(ReplyBody::Ok(fields))) => return Ok(fields),
-                Ok(Answer::Body(ReplyBody::Err { code, message })) => {
+                Ok(Answer::Body(ReplyBody::Ok(fields), mark)) => return Ok((fields, mark)),
+                Ok(Answer::Body(ReplyBody::Err { code, message }, _)) => {
                     return Err(self.remote(code, &message));
                 }
                 Ok(Answer::Down) | Err(mpsc::RecvTimeoutError::Disconnected) => {
@@ -576,12 +588,26 @@ impl Shared {
         }
     }
 
-    /// Send STOP once per raise of the STOP signal (whoever sees it first:
-    /// the heartbeat thread or a waiting `move_to`).
+    /// While the STOP signal is raised: send STOP now if it has not been sent
+    /// during this raise, and again every heartbeat period as long as the
+    /// signal stays up (a lost STOP line, or a lower-and-raise too quick to be
+    /// seen, costs at most one period). Called by the heartbeat thread and by
+    /// a waiting `move_to`; whichever sees the raise first sends.
     pub(super) fn stop_on_raise(&self) {
-        if !self.stop_sent.swap(true, Ordering::SeqCst) {
+        let now = Instant::now();
+        let mut last = lock(&self.last_stop);
+        let due =
+            last.is_none_or(|t| now.duration_since(t) >= secs(self.timings.heartbeat_period_s));
+        if due {
+            *last = Some(now);
+            drop(last);
             self.send_stop();
         }
+    }
+
+    /// The STOP signal is lowered: the next raise sends STOP at once.
+    fn stop_lowered(&self) {
+        lock(&self.last_stop).take();
     }
 
     /// Send a STOP line now without waiting for its reply.
@@ -595,14 +621,21 @@ impl Shared {
         }
     }
 
-    /// Discard the buffered samples: the motion has ended (learned some
-    /// other way than its `D` line), so they may predate standstill.
-    pub(super) fn flush_samples(&self) {
+    /// Discard the buffered samples that arrived before the `mark`-th: the
+    /// motion ended (learned from a reply that came after them, not from its
+    /// `D` line), so they may predate standstill.
+    pub(super) fn flush_samples_before(&self, mark: u64) {
         let mut q = lock(&self.samples);
+        let before = q.buf.len();
+        q.buf.retain(|s| s.arrival >= mark);
         self.stats
             .samples_flushed
-            .fetch_add(q.buf.len() as u64, Ordering::Relaxed);
-        q.buf.clear();
+            .fetch_add((before - q.buf.len()) as u64, Ordering::Relaxed);
+    }
+
+    /// Discard every buffered sample (a motion's `D`/`X` line arrived).
+    fn flush_samples(&self) {
+        self.flush_samples_before(u64::MAX);
     }
 
     /// The next sensor sample from the buffer, waiting up to `timeout`.
@@ -670,7 +703,8 @@ impl Shared {
                 let waiter = lock(&self.waiters).remove(&seq);
                 match waiter {
                     Some(Waiter::Reply(tx)) => {
-                        let _ = tx.send(Answer::Body(body));
+                        let mark = lock(&self.samples).arrivals;
+                        let _ = tx.send(Answer::Body(body, mark));
                     }
                     Some(Waiter::Heartbeat) => {
                         if let ReplyBody::Ok(fields) = body
@@ -715,7 +749,13 @@ impl Shared {
             q.buf.pop_front();
             LinkStats::bump(&self.stats.samples_overflowed);
         }
-        q.buf.push_back(Stamped { sample, t_s });
+        let arrival = q.arrivals;
+        q.arrivals += 1;
+        q.buf.push_back(Stamped {
+            sample,
+            t_s,
+            arrival,
+        });
         drop(q);
         self.samples_cv.notify_all();
     }
@@ -810,7 +850,7 @@ fn heartbeat_loop(sh: &Arc<Shared>) {
         if sh.stop.is_raised() {
             sh.stop_on_raise();
         } else {
-            sh.stop_sent.store(false, Ordering::SeqCst);
+            sh.stop_lowered();
         }
         if sh.is_up() && sh.resync.swap(false, Ordering::SeqCst) {
             let sh2 = Arc::clone(sh);

@@ -25,8 +25,9 @@ pub struct SerialRobot {
 enum Resolution {
     /// The controller is running it.
     Running,
-    /// It has ended.
-    Ended(MotionOutcome),
+    /// It has ended; the samples that arrived before the `LAST` reply may
+    /// predate standstill.
+    Ended(MotionOutcome, u64),
     /// The controller never received it.
     NotReceived,
 }
@@ -54,10 +55,10 @@ impl SerialRobot {
         DeviceError::Protocol(format!("{what}: {e} on {}", self.link.port()))
     }
 
-    /// An outcome learned from `LAST`: the samples buffered so far may
-    /// predate standstill (the `D` line that flushes them was lost).
-    fn outcome_from_last(&self, o: MotionOutcome) -> Result<MoveReport, DeviceError> {
-        self.link.sh.flush_samples();
+    /// An outcome learned from `LAST`: the samples that arrived before its
+    /// reply may predate standstill (the `D` line that flushes them was lost).
+    fn outcome_from_last(&self, o: MotionOutcome, mark: u64) -> Result<MoveReport, DeviceError> {
+        self.link.sh.flush_samples_before(mark);
         self.outcome(o)
     }
 
@@ -70,11 +71,11 @@ impl SerialRobot {
 
     /// Ask `LAST` (idempotent, retried) what became of motion `seq`.
     fn resolve(&self, seq: u16) -> Result<Resolution, DeviceError> {
-        let fields = self.link.sh.request(&Request::Last)?;
+        let (fields, mark) = self.link.sh.request_marked(&Request::Last)?;
         let last = LastReply::decode(&fields).map_err(|e| self.protocol_error("LAST reply", &e))?;
         Ok(match last {
             LastReply::Running { seq: s } if s == seq => Resolution::Running,
-            LastReply::Ended { seq: s, outcome } if s == seq => Resolution::Ended(outcome),
+            LastReply::Ended { seq: s, outcome } if s == seq => Resolution::Ended(outcome, mark),
             // Only one motion is ever outstanding: if the last one the
             // controller knows is another, ours never arrived.
             _ => Resolution::NotReceived,
@@ -100,8 +101,8 @@ impl SerialRobot {
                 return Ok(None);
             }
             match reply.recv_timeout(poll) {
-                Ok(Answer::Body(ReplyBody::Ok(_))) => return Ok(None),
-                Ok(Answer::Body(ReplyBody::Err { code, message })) => {
+                Ok(Answer::Body(ReplyBody::Ok(_), _)) => return Ok(None),
+                Ok(Answer::Body(ReplyBody::Err { code, message }, _)) => {
                     sh.forget_motion(seq);
                     return Err(sh.remote(code, &message));
                 }
@@ -125,9 +126,9 @@ impl SerialRobot {
                 }
                 return match resolution {
                     Ok(Resolution::Running) => Ok(None),
-                    Ok(Resolution::Ended(o)) => {
+                    Ok(Resolution::Ended(o, mark)) => {
                         sh.forget_motion(seq);
-                        self.outcome_from_last(o).map(Some)
+                        self.outcome_from_last(o, mark).map(Some)
                     }
                     Ok(Resolution::NotReceived) => {
                         sh.forget_motion(seq);
@@ -170,9 +171,10 @@ impl SerialRobot {
         let mut last_look = Instant::now();
         let mut stopped_at: Option<Instant> = None;
         loop {
-            if stopped_at.is_none() && sh.stop.is_raised() {
+            if sh.stop.is_raised() {
+                // Sent at once, then repeated every heartbeat period until the end.
                 sh.stop_on_raise();
-                stopped_at = Some(Instant::now());
+                stopped_at.get_or_insert_with(Instant::now);
             }
             match motion.recv_timeout(poll) {
                 Ok(ev) => return self.on_event(ev),
@@ -196,9 +198,9 @@ impl SerialRobot {
                 }
                 match resolution {
                     Ok(Resolution::Running) => {}
-                    Ok(Resolution::Ended(o)) => {
+                    Ok(Resolution::Ended(o, mark)) => {
                         sh.forget_motion(seq);
-                        return self.outcome_from_last(o);
+                        return self.outcome_from_last(o, mark);
                     }
                     Ok(Resolution::NotReceived) if stopped_at.is_some() => {
                         // STOP overtook a motion that never arrived: nothing moved.
