@@ -7,6 +7,7 @@ pub mod center;
 pub mod devices;
 pub mod guard;
 pub mod procedure;
+pub mod teach;
 
 pub use cell::{Cell, CellLayout, CellMode, CellTools, Clock, StopSignal, ToolKind};
 pub use devices::{

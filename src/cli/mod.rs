@@ -33,6 +33,12 @@ pub enum Command {
     Sense(sense::SenseArgs),
     /// Many seeded runs of a procedure: empirical against predicted spread.
     MonteCarlo(monte_carlo::McArgs),
+    /// Teach the seam under the sensor (paper §4): center on it, follow it, store the path.
+    Teach(teach::TeachArgs),
+    /// Replay a taught path with the sensor or the laser tool and judge it (Fig. 6b).
+    Replay(teach::ReplayArgs),
+    /// Recover a path from the journal of an interrupted teach.
+    Recover(teach::RecoverArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -59,5 +65,8 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Ik(a) => loc::run_ik(&a),
         Command::Sense(a) => sense::run(&a),
         Command::MonteCarlo(a) => monte_carlo::run(&a),
+        Command::Teach(a) => teach::run_teach(&a),
+        Command::Replay(a) => teach::run_replay(&a),
+        Command::Recover(a) => teach::run_recover(&a),
     }
 }

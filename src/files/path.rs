@@ -5,6 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::backend::devices::SeamPoint;
+use crate::backend::teach::TeachEnd;
+use crate::geometry::Location;
 
 /// The schema name every path file carries.
 pub const PATH_SCHEMA: &str = "seampilot.path";
@@ -25,6 +27,10 @@ pub struct PathFile {
     pub points: Vec<PathPoint>,
     /// Where and how it was taught.
     pub meta: PathMeta,
+    /// The locations as taught (one per robot stop), when `points` is a
+    /// smoothed and resampled path made from them; empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub raw: Vec<PathPoint>,
 }
 
 /// The tool of a path.
@@ -65,6 +71,19 @@ pub struct PathMeta {
     /// Free text (workpiece, operator).
     #[serde(default)]
     pub note: String,
+    /// The improvements of the best method in force (`predict`, `adapt`,
+    /// `average4`, `smooth12mm`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub options: Vec<String>,
+    /// Spacing of a resampled path (mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spacing_mm: Option<f64>,
+    /// Why teaching ended.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ended: Option<TeachEnd>,
+    /// Robot stops that stored a location.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stops: Option<usize>,
 }
 
 impl PathFile {
@@ -99,28 +118,65 @@ impl PathFile {
         if !(self.meta.step_mm.is_finite() && self.meta.step_mm >= 0.0) {
             return Err(("meta.step_mm".into(), "must be zero or positive".into()));
         }
-        let mut last_arc = f64::NEG_INFINITY;
-        for (i, p) in self.points.iter().enumerate() {
-            super::check_finite(&p.location, &format!("points[{i}].location"))?;
-            if let Some(r) = &p.reading
-                && !r.is_finite()
-            {
-                return Err((
-                    format!("points[{i}].reading"),
-                    "numbers must be finite".into(),
-                ));
-            }
-            if !(p.arc_mm.is_finite() && p.arc_mm >= last_arc) {
-                return Err((
-                    format!("points[{i}].arc_mm"),
-                    format!(
-                        "must not decrease along the path ({} after {last_arc})",
-                        p.arc_mm
-                    ),
-                ));
-            }
-            last_arc = p.arc_mm;
+        if let Some(s) = self.meta.spacing_mm
+            && !(s.is_finite() && s > 0.0)
+        {
+            return Err(("meta.spacing_mm".into(), "must be positive".into()));
         }
-        Ok(())
+        check_points(&self.points, "points")?;
+        check_points(&self.raw, "raw")
     }
+
+    /// The locations, in order.
+    #[must_use]
+    pub fn locations(&self) -> Vec<Location> {
+        self.points
+            .iter()
+            .map(|p| Location::from_array(p.location))
+            .collect()
+    }
+
+    /// The tool the path was taught with.
+    #[must_use]
+    pub fn tool_location(&self) -> Location {
+        Location::from_array(self.tool.trans)
+    }
+
+    /// The same path with every location moved by `trans(dx, dy, dz)` in its
+    /// own frame (a deliberately wrong path, for verification tests).
+    #[must_use]
+    pub fn offset(&self, dx_mm: f64, dy_mm: f64, dz_mm: f64) -> Self {
+        let mut out = self.clone();
+        for p in &mut out.points {
+            let l = Location::from_array(p.location) * Location::translation(dx_mm, dy_mm, dz_mm);
+            p.location = l.to_array();
+        }
+        out
+    }
+}
+
+fn check_points(points: &[PathPoint], name: &str) -> Result<(), (String, String)> {
+    let mut last_arc = f64::NEG_INFINITY;
+    for (i, p) in points.iter().enumerate() {
+        super::check_finite(&p.location, &format!("{name}[{i}].location"))?;
+        if let Some(r) = &p.reading
+            && !r.is_finite()
+        {
+            return Err((
+                format!("{name}[{i}].reading"),
+                "numbers must be finite".into(),
+            ));
+        }
+        if !(p.arc_mm.is_finite() && p.arc_mm >= last_arc) {
+            return Err((
+                format!("{name}[{i}].arc_mm"),
+                format!(
+                    "must not decrease along the path ({} after {last_arc})",
+                    p.arc_mm
+                ),
+            ));
+        }
+        last_arc = p.arc_mm;
+    }
+    Ok(())
 }

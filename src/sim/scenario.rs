@@ -453,6 +453,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
         "helix.toml",
         include_str!("../../assets/scenarios/helix.toml"),
     ),
+    (
+        "sine.toml",
+        include_str!("../../assets/scenarios/sine.toml"),
+    ),
 ];
 
 impl Scenario {

@@ -1,0 +1,196 @@
+//! What both teaching loops share: guarded moves and readings that turn the
+//! ways teaching can end into a [`Finish`], and `store`, which appends a
+//! location to the path, the journal and the event stream in one go.
+
+use super::journal::JournalWriter;
+use super::{TaughtPoint, TeachEnd, TeachParams};
+use crate::backend::cell::Cell;
+use crate::backend::devices::{DeviceError, MoveRequest, SeamPoint, SeamReading};
+use crate::backend::procedure::{ProcedureContext, ProcedureError, ProcedureEvent};
+use crate::geometry::Location;
+
+/// How a teaching loop stops.
+#[derive(Debug)]
+pub(crate) enum Finish {
+    /// A normal end: what was taught is kept and reported.
+    End {
+        /// Why.
+        reason: TeachEnd,
+        /// In words, with the numbers.
+        detail: String,
+    },
+    /// A cell fault: the caller halts the cell and returns the error.
+    Fault(ProcedureError),
+}
+
+impl Finish {
+    pub(crate) fn end(reason: TeachEnd, detail: impl Into<String>) -> Self {
+        Finish::End {
+            reason,
+            detail: detail.into(),
+        }
+    }
+
+    /// STOP and abort end teaching normally; anything else is a fault.
+    fn from_procedure(e: ProcedureError) -> Self {
+        match e {
+            ProcedureError::Stopped => Finish::end(TeachEnd::Stopped, "STOP pressed"),
+            ProcedureError::Aborted => Finish::end(TeachEnd::Aborted, "aborted by the operator"),
+            e => Finish::Fault(e),
+        }
+    }
+}
+
+/// A teach in progress.
+pub(crate) struct Session<'a> {
+    pub cell: &'a mut Cell,
+    pub ctx: &'a mut dyn ProcedureContext,
+    pub params: &'a TeachParams,
+    pub journal: Option<JournalWriter>,
+    /// The stored locations so far.
+    pub taught: Vec<TaughtPoint>,
+    /// Robot moves (centering included).
+    pub moves: usize,
+    /// Sensor readings.
+    pub readings: usize,
+}
+
+impl<'a> Session<'a> {
+    pub(crate) fn new(
+        cell: &'a mut Cell,
+        ctx: &'a mut dyn ProcedureContext,
+        params: &'a TeachParams,
+        journal: Option<JournalWriter>,
+        centering_moves: usize,
+    ) -> Self {
+        Self {
+            cell,
+            ctx,
+            params,
+            journal,
+            taught: Vec::new(),
+            moves: centering_moves,
+            readings: 0,
+        }
+    }
+
+    /// A checkpoint between device actions.
+    pub(crate) fn checkpoint(&mut self) -> Result<(), Finish> {
+        self.ctx.checkpoint().map_err(Finish::from_procedure)
+    }
+
+    /// A straight move of the sensor TCP computed from `basis` (guided: the
+    /// guard refuses it if the reading is not valid).
+    pub(crate) fn move_to(
+        &mut self,
+        target: Location,
+        basis: SeamReading,
+        what: &str,
+    ) -> Result<(), Finish> {
+        self.checkpoint()?;
+        let req = MoveRequest::guided(target, self.params.speed_mm_s, basis);
+        match self.cell.robot.move_to(&req) {
+            Ok(_) => {
+                self.moves += 1;
+                Ok(())
+            }
+            Err(e @ (DeviceError::Refused(_) | DeviceError::Unreachable(_))) => Err(Finish::end(
+                TeachEnd::Unreachable,
+                format!("{what} at {target}: {e}"),
+            )),
+            Err(e) => Err(Finish::from_procedure(ProcedureError::device(what, e))),
+        }
+    }
+
+    /// `samples` readings averaged; emitted with the commanded TCP.
+    pub(crate) fn read(&mut self, samples: usize, tcp: &Location) -> Result<SeamReading, Finish> {
+        self.checkpoint()?;
+        let reading =
+            self.cell.sensor.read_averaged(samples).map_err(|e| {
+                Finish::from_procedure(ProcedureError::device("reading the sensor", e))
+            })?;
+        self.readings += samples.max(1);
+        self.ctx.emit(ProcedureEvent::Reading {
+            label: "teach".into(),
+            tcp: *tcp,
+            reading,
+        });
+        Ok(reading)
+    }
+
+    /// Arc length of the taught path so far (mm).
+    pub(crate) fn arc_mm(&self) -> f64 {
+        self.taught.last().map_or(0.0, |t| t.arc_mm)
+    }
+
+    /// Store a location: the path, the journal (flushed and synced), the
+    /// events. A journal failure ends teaching.
+    pub(crate) fn store(
+        &mut self,
+        location: Location,
+        point: SeamPoint,
+        step_mm: f64,
+    ) -> Result<(), Finish> {
+        let arc_mm = self.taught.last().map_or(0.0, |t| {
+            t.arc_mm + super::predict::step_along(&t.location, &location)
+        });
+        let tp = TaughtPoint {
+            index: self.taught.len(),
+            location,
+            point,
+            arc_mm,
+            step_mm,
+            t_s: self.cell.now_s(),
+        };
+        self.taught.push(tp);
+        if let Some(j) = self.journal.as_mut()
+            && let Err(e) = j.append(&tp)
+        {
+            return Err(Finish::end(
+                TeachEnd::JournalFailed,
+                format!("location {} could not be journalled: {e}", tp.index),
+            ));
+        }
+        self.ctx.emit(ProcedureEvent::Taught {
+            index: tp.index,
+            location,
+            point,
+            arc_mm,
+        });
+        let limit = self.params.max_length_mm;
+        self.ctx.emit(ProcedureEvent::Progress {
+            fraction: (arc_mm / limit).clamp(0.0, 1.0),
+            message: format!("{} locations, {arc_mm:.1} mm taught", tp.index + 1),
+        });
+        Ok(())
+    }
+
+    /// Write the end record (if any) and close the journal; a failure is logged.
+    pub(crate) fn close_journal(&mut self, end: Option<(TeachEnd, &str)>) {
+        if let Some(mut j) = self.journal.take() {
+            let result = match end {
+                Some((reason, detail)) => j.finish(reason, detail),
+                None => Ok(()),
+            };
+            if let Err(e) = result {
+                self.ctx.emit(ProcedureEvent::Log {
+                    message: format!("closing the journal: {e}"),
+                });
+            }
+        }
+    }
+
+    /// Has the length limit been reached?
+    pub(crate) fn length_reached(&self) -> Option<Finish> {
+        let arc = self.arc_mm();
+        (arc >= self.params.max_length_mm).then(|| {
+            Finish::end(
+                TeachEnd::LengthLimit,
+                format!(
+                    "{arc:.1} mm taught, limit {:.1} mm",
+                    self.params.max_length_mm
+                ),
+            )
+        })
+    }
+}
