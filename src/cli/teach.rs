@@ -121,7 +121,7 @@ pub struct TeachArgs {
     /// Smallest adaptive Δ (mm).
     #[arg(long)]
     pub min_step_mm: Option<f64>,
-    /// Largest adaptive Δ (mm).
+    /// Largest adaptive Δ (mm; default Δ: the step only shrinks).
     #[arg(long)]
     pub max_step_mm: Option<f64>,
     /// Best method: no curvature-aware prediction (straight steps along xs).
@@ -195,7 +195,7 @@ impl TeachArgs {
             method: self.method.into(),
             step_mm: step,
             min_step_mm: self.min_step_mm.unwrap_or(base.min_step_mm.min(step)),
-            max_step_mm: self.max_step_mm.unwrap_or(base.max_step_mm.max(step)),
+            max_step_mm: self.max_step_mm.unwrap_or(step),
             options: o,
             max_length_mm: self.max_length_mm.unwrap_or(base.max_length_mm),
             note: self.note.clone(),
@@ -675,10 +675,7 @@ pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
     let step = args.step_mm.unwrap_or(1.0);
     let p = TeachParams {
         method,
-        step_mm: step,
-        min_step_mm: TeachParams::default().min_step_mm.min(step),
-        max_step_mm: TeachParams::default().max_step_mm.max(step),
-        ..TeachParams::default()
+        ..TeachParams::best(step)
     };
     p.validate()?;
     if args.runs == 0 {

@@ -457,6 +457,12 @@ pub const SHIPPED: &[(&str, &str)] = &[
         "sine.toml",
         include_str!("../../assets/scenarios/sine.toml"),
     ),
+    ("arc.toml", include_str!("../../assets/scenarios/arc.toml")),
+    (
+        "polyline.toml",
+        include_str!("../../assets/scenarios/polyline.toml"),
+    ),
+    ("gap.toml", include_str!("../../assets/scenarios/gap.toml")),
 ];
 
 impl Scenario {

@@ -17,6 +17,7 @@
 use super::TeachEnd;
 use super::predict::{frame_along, predict_next, stored_location, straight_next};
 use super::session::{Finish, Session};
+use super::smooth::END_MARGIN_MM;
 use crate::backend::center::Centered;
 use crate::backend::devices::{SeamPoint, SeamReading};
 use crate::geometry::Location;
@@ -72,7 +73,7 @@ pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
         Finish::End {
             reason: TeachEnd::SeamLost | TeachEnd::LengthLimit | TeachEnd::Unreachable,
             ..
-        } if ends > 1 => match end_stops(s, &mut basis, ends) {
+        } if ends > 1 => match end_stops(s, &mut basis, ends, END_MARGIN_MM) {
             // The end stops stop where the seam does; their own end is not news.
             Ok(())
             | Err(Finish::End {
@@ -85,26 +86,41 @@ pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
     }
 }
 
-/// `count − 1` more stops after the last location, [`super::TeachOptions::end_step_mm`]
-/// apart along its xs, orientation carried: points on the one side the
-/// smoothing has at an end of the path. Ends quietly if the seam ends first.
-fn end_stops(s: &mut Session<'_>, basis: &mut SeamReading, count: usize) -> Result<(), Finish> {
+/// `count − 1` more stops at the last location (`back_mm` behind it along
+/// xs), offset by ±`end_step_mm` across the seam in turn: each move brings a
+/// fresh robot error, and the sensor measures the same stretch of seam each
+/// time. These are the points the smoothing lacks at an end of the path,
+/// where it has one side only. Across, not along, and at the end of the seam
+/// [`END_MARGIN_MM`] behind the last location (which can lie within
+/// micrometres of the seam's end), so that the robot's error does not put
+/// the sensor past it. They are stored at the last location's arc length.
+fn end_stops(
+    s: &mut Session<'_>,
+    basis: &mut SeamReading,
+    count: usize,
+    back_mm: f64,
+) -> Result<(), Finish> {
     let o = &s.params.options;
     let (eps, samples) = (o.end_step_mm, o.samples.max(1));
-    for _ in 1..count {
-        let Some(last) = s.taught.last().map(|t| t.location) else {
-            break;
-        };
-        let target = super::steps::loc2(&last, eps);
+    let Some(anchor) = s
+        .taught
+        .last()
+        .map(|t| t.location * Location::translation(-back_mm, 0.0, 0.0))
+    else {
+        return Ok(());
+    };
+    for j in 1..count {
+        let side = if j % 2 == 1 { 1.0 } else { -1.0 };
+        let target = anchor * Location::translation(0.0, side * eps, 0.0);
         s.move_to(target, *basis, "an end stop")?;
         let reading = s.read(samples, &target)?;
         let Some(point) = reading.point.filter(SeamPoint::is_finite) else {
             break;
         };
         let measured = target * point.as_location();
-        let location = frame_along(&measured.position(), &last.x_axis(), &measured.y_axis())
+        let location = frame_along(&measured.position(), &anchor.x_axis(), &measured.y_axis())
             .unwrap_or(measured);
-        s.store(location, point, eps)?;
+        s.store(location, point, 0.0)?;
         *basis = reading;
     }
     Ok(())
@@ -122,7 +138,7 @@ fn run_inner(
     // The start: the seam point measured at the centered location.
     s.store(start.location * start.point.as_location(), start.point, 0.0)?;
     if ends > 1 {
-        end_stops(s, basis, ends)?;
+        end_stops(s, basis, ends, 0.0)?;
     }
     let mut step = if o.adapt { p.min_step_mm } else { p.step_mm };
     let bounds = (p.min_step_mm, p.max_step_mm);

@@ -90,6 +90,7 @@ impl std::str::FromStr for TeachMethod {
 /// method ignores them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
+#[allow(clippy::struct_excessive_bools)] // each improvement is a switch, by design
 pub struct TeachOptions {
     /// Predict the next seam pose from a local quadratic fit of the last
     /// locations (position, tangent, surface direction) instead of moving
@@ -108,18 +109,23 @@ pub struct TeachOptions {
     pub samples: usize,
     /// Fit the taught points with a local quadratic (LOESS) and resample.
     pub smooth: bool,
-    /// Half width of the smoothing window (mm); 0: chosen from the data by
-    /// generalized cross-validation ([`smooth::choose_window_mm`]).
+    /// Half width of the smoothing window (mm), the widest with
+    /// `local_window`; 0: one window for the whole path, chosen from the data
+    /// by generalized cross-validation ([`smooth::choose_window_mm`]).
     pub smooth_window_mm: f64,
+    /// Choose the window at each point of the path (Lepski's rule, the noise
+    /// estimated from the data): narrower at corners, up to `smooth_window_mm`.
+    pub local_window: bool,
     /// Spacing of the resampled path (mm); 0: the nominal Δ. Finer than Δ
     /// is the point: the fitted curve, not chords, between the stops.
     pub spacing_mm: f64,
-    /// With smoothing: stops at each end of the path, [`Self::end_step_mm`]
-    /// apart. The fit has points on one side only there, so its error at the
-    /// ends would be that of a single stop without them. At most about h/Δ
-    /// are made (the stops the missing half window would have held).
+    /// With smoothing: stops at each end of the path, at the end location
+    /// offset by ±[`Self::end_step_mm`] across the seam in turn. The fit has
+    /// points on one side only there, so without them its error at the ends
+    /// would be that of a single stop. At most about h/Δ are made (the stops
+    /// the missing half window would have held).
     pub end_stops: usize,
-    /// Spacing of the end stops (mm).
+    /// Offset of the end stops across the seam (mm).
     pub end_step_mm: f64,
 }
 
@@ -132,7 +138,8 @@ impl Default for TeachOptions {
             max_turn_deg: 4.0,
             samples: 4,
             smooth: true,
-            smooth_window_mm: 0.0,
+            smooth_window_mm: 14.0,
+            local_window: true,
             spacing_mm: 1.0,
             end_stops: 8,
             end_step_mm: 0.05,
@@ -227,18 +234,21 @@ impl TeachParams {
     pub fn paper(step_mm: f64) -> Self {
         Self {
             method: TeachMethod::Paper,
-            step_mm,
-            ..Self::default()
+            ..Self::best(step_mm)
         }
     }
 
-    /// The best method at nominal step Δ, default options.
+    /// The best method at nominal step Δ, default options; the adaptive step
+    /// within [min(0.25 mm, Δ), Δ] (it shrinks where the seam curves).
     #[must_use]
     pub fn best(step_mm: f64) -> Self {
+        let d = Self::default();
         Self {
             method: TeachMethod::Best,
             step_mm,
-            ..Self::default()
+            min_step_mm: d.min_step_mm.min(step_mm),
+            max_step_mm: step_mm,
+            ..d
         }
     }
 
@@ -588,14 +598,19 @@ pub fn build_path(
 ) -> PathFile {
     let smoothing = p.method == TeachMethod::Best && p.options.smooth && taught.len() >= 2;
     let points: Vec<PathPoint> = if smoothing {
-        smooth::smooth_and_resample(taught, p.options.smooth_window_mm, p.spacing_mm())
-            .into_iter()
-            .map(|(loc, arc_mm)| PathPoint {
-                location: loc.to_array(),
-                reading: None,
-                arc_mm,
-            })
-            .collect()
+        smooth::smooth_and_resample(
+            taught,
+            p.options.smooth_window_mm,
+            p.options.local_window,
+            p.spacing_mm(),
+        )
+        .into_iter()
+        .map(|(loc, arc_mm)| PathPoint {
+            location: loc.to_array(),
+            reading: None,
+            arc_mm,
+        })
+        .collect()
     } else {
         taught
             .iter()

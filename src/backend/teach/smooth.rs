@@ -22,6 +22,13 @@ use crate::geometry::Location;
 
 /// A window holds at least this many distinct points; it widens until it does.
 pub const MIN_WINDOW_POINTS: usize = 5;
+/// The half windows the local choice climbs (mm).
+pub const WINDOW_LADDER_MM: [f64; 8] = [2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 14.0, 20.0];
+/// Lepski's rule: a wider fit must stay within this many σ (of the narrower
+/// fit, 3-D) of every narrower one: the 99 % point of χ with 3 degrees of freedom.
+pub const LEPSKI_Z: f64 = 4.5;
+/// Median of χ² with 3 degrees of freedom.
+const CHI2_3_MEDIAN: f64 = 2.366;
 /// The resampled path stops this far short of the last stop (mm): that is
 /// where the sensor last saw the seam, and a replay's fresh robot error
 /// (50 µm per axis, so 5σ) must not put the sensor past the seam's end.
@@ -36,10 +43,16 @@ struct Columns {
     min_gap: f64,
     /// Distinct points a window needs.
     need: usize,
+    /// Largest half window (mm).
+    h_max: f64,
+    /// Choose the window at each point (Lepski), else always `h_max`.
+    local: bool,
+    /// The stops' noise variance per axis, estimated from the data (mm²).
+    sigma2: f64,
 }
 
 impl Columns {
-    fn new(taught: &[TaughtPoint]) -> Self {
+    fn new(taught: &[TaughtPoint], h_max: f64, local: bool) -> Self {
         let s: Vec<f64> = taught.iter().map(|t| t.arc_mm).collect();
         let mut gaps: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
         gaps.sort_by(f64::total_cmp);
@@ -50,9 +63,74 @@ impl Columns {
             y: taught.iter().map(|t| t.location.y_axis()).collect(),
             min_gap: 0.25 * median,
             need: 0,
+            h_max,
+            local,
+            sigma2: 0.0,
         };
         c.need = MIN_WINDOW_POINTS.min(c.distinct(0, c.s.len()));
+        if local {
+            c.sigma2 = c.noise_variance();
+        }
         c
+    }
+
+    /// The noise variance per axis: residuals of the narrowest fits (no
+    /// bias to speak of), each scaled by 1/(1 − its leverage), their median
+    /// over that of χ² with 3 degrees of freedom (2.366) — a corner or an
+    /// outlier does not move it.
+    fn noise_variance(&self) -> f64 {
+        let mut r: Vec<f64> = (0..self.s.len())
+            .filter_map(|i| {
+                let f = local_fit(
+                    &self.s,
+                    &self.p,
+                    self.s[i],
+                    self.window(self.s[i], WINDOW_LADDER_MM[0]),
+                    2,
+                    Kernel::Tricube,
+                )?;
+                let free = 1.0 - f.variance_factor;
+                (free > 0.05).then(|| (self.p[i] - f.value).norm_squared() / free)
+            })
+            .collect();
+        if r.is_empty() {
+            return 0.0;
+        }
+        r.sort_by(f64::total_cmp);
+        r[r.len() / 2] / CHI2_3_MEDIAN
+    }
+
+    /// The half window at `s0`: with `local`, the widest rung of
+    /// [`WINDOW_LADDER_MM`] (up to `h_max`) whose fit agrees with every
+    /// narrower one within their noise (Lepski's rule) — wide where the seam
+    /// is straight or gently curved, narrow at a corner; else `h_max`.
+    fn chosen_window(&self, s0: f64) -> f64 {
+        if !self.local {
+            return self.window(s0, self.h_max);
+        }
+        let sigma = self.sigma2.sqrt();
+        let mut chosen = None;
+        let mut narrower: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(WINDOW_LADDER_MM.len());
+        for h in WINDOW_LADDER_MM
+            .iter()
+            .copied()
+            .filter(|&h| h < self.h_max)
+            .chain(std::iter::once(self.h_max))
+        {
+            let hw = self.window(s0, h);
+            let Some(f) = local_fit(&self.s, &self.p, s0, hw, 2, Kernel::Tricube) else {
+                break;
+            };
+            let agrees = narrower
+                .iter()
+                .all(|(v, var)| (f.value - v).norm() <= LEPSKI_Z * sigma * var.sqrt());
+            if !agrees {
+                break;
+            }
+            narrower.push((f.value, f.variance_factor));
+            chosen = Some(hw);
+        }
+        chosen.unwrap_or_else(|| self.window(s0, WINDOW_LADDER_MM[0]))
     }
 
     /// Distinct positions (clusters closer than `min_gap` count once) in `lo..hi`.
@@ -88,8 +166,8 @@ impl Columns {
         local_fit(&self.s, &self.p, s0, self.window(s0, h), 2, Kernel::Tricube)
     }
 
-    fn location(&self, s0: f64, h: f64) -> Option<Location> {
-        let hw = self.window(s0, h);
+    fn location(&self, s0: f64) -> Option<Location> {
+        let hw = self.chosen_window(s0);
         let fp = local_fit(&self.s, &self.p, s0, hw, 2, Kernel::Tricube)?;
         // The tangent from a cubic where the window is whole: a quadratic's
         // slope is biased by the seam's third derivative (0.6° on the sine
@@ -131,7 +209,7 @@ pub const WINDOW_CANDIDATES_MM: [f64; 12] = [
 /// ones a wider one, sparse ones as wide as their spacing needs.
 #[must_use]
 pub fn choose_window_mm(taught: &[TaughtPoint]) -> f64 {
-    let c = Columns::new(taught);
+    let c = Columns::new(taught, WINDOW_CANDIDATES_MM[0], false);
     WINDOW_CANDIDATES_MM
         .iter()
         .filter_map(|&h| c.gcv(h).map(|g| (h, g)))
@@ -150,17 +228,18 @@ pub fn choose_window_mm(taught: &[TaughtPoint]) -> f64 {
 pub fn smooth_and_resample(
     taught: &[TaughtPoint],
     window_mm: f64,
+    local: bool,
     spacing_mm: f64,
 ) -> Vec<(Location, f64)> {
     if taught.len() < 2 || !(spacing_mm > 0.0) || !(window_mm >= 0.0) {
         return taught.iter().map(|t| (t.location, t.arc_mm)).collect();
     }
-    let c = Columns::new(taught);
     let window_mm = if window_mm > 0.0 {
         window_mm
     } else {
         choose_window_mm(taught)
     };
+    let c = Columns::new(taught, window_mm, local);
     let s_first = c.s[0];
     let s_last =
         (c.s[c.s.len() - 1] - END_MARGIN_MM).max(s_first + 0.5 * (c.s[c.s.len() - 1] - s_first));
@@ -206,7 +285,7 @@ pub fn smooth_and_resample(
             0.0
         };
         let u = grid[j] + (grid[j + 1] - grid[j]) * f;
-        if let Some(loc) = c.location(u, window_mm) {
+        if let Some(loc) = c.location(u) {
             out.push((loc, l));
         }
     }
