@@ -290,8 +290,16 @@ fn check_jump(a: &Joints, b: &Joints, limit_deg: f64, f: f64) -> Result<(), Safe
 /// shortest rotation (slerp), at fraction `f` ∈ [0, 1].
 #[must_use]
 pub fn interpolate(a: &Location, b: &Location, f: f64) -> Location {
-    let ra = nalgebra::UnitQuaternion::from_matrix(a.rotation());
-    let rb = nalgebra::UnitQuaternion::from_matrix(b.rotation());
+    // The exact conversion: `from_matrix` is an iterative polar
+    // decomposition started at the identity, which cannot leave it for a
+    // half-turn (a tool pointing straight down often is one), so the
+    // interpolated poses came out wrong and straight moves were refused.
+    let ra = nalgebra::UnitQuaternion::from_rotation_matrix(
+        &nalgebra::Rotation3::from_matrix_unchecked(*a.rotation()),
+    );
+    let rb = nalgebra::UnitQuaternion::from_rotation_matrix(
+        &nalgebra::Rotation3::from_matrix_unchecked(*b.rotation()),
+    );
     let r = ra.try_slerp(&rb, f, 1e-12).unwrap_or(rb);
     let p = a.position() * (1.0 - f) + b.position() * f;
     Location::from_parts(p, *r.to_rotation_matrix().matrix())
