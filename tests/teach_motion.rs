@@ -34,7 +34,10 @@ fn interpolation_between_half_turns_stays_between_them() {
         let m = interpolate(&a, &b, f);
         // On the shortest rotation from a to b, evenly.
         assert!((a.angle_to_deg(&m) - f * total).abs() < 1e-6, "f = {f}");
-        assert!((m.angle_to_deg(&b) - (1.0 - f) * total).abs() < 1e-6, "f = {f}");
+        assert!(
+            (m.angle_to_deg(&b) - (1.0 - f) * total).abs() < 1e-6,
+            "f = {f}"
+        );
         assert!((m.z_axis().z + 1.0).abs() < 1e-9, "z stays down at f = {f}");
     }
 }

@@ -296,15 +296,16 @@ fn report_json(r: &TeachReport) -> Value {
 
 fn print_summary(r: &TeachReport) {
     println!(
-        "{} method{}: {} locations in {} moves, {:.1} mm, {:.1} s robot time; ended: {} ({})",
+        "{} method{}: {} stops ({} moves), a path of {} locations, {:.1} mm, {:.1} s robot time; ended: {} ({})",
         r.method.name(),
         if r.path.meta.options.is_empty() {
             String::new()
         } else {
             format!(" [{}]", r.path.meta.options.join(", "))
         },
-        r.path.points.len(),
+        r.raw.len(),
         r.moves,
+        r.path.points.len(),
         r.length_mm,
         r.robot_time_s,
         r.ended.describe(),

@@ -8,11 +8,12 @@
 //!
 //! Adaptive Δ: the next step is the one that turns the tangent by
 //! `max_turn_deg` at the fitted curvature, within [min, max], growing by at
-//! most 1.5× per step and starting from the minimum (dense at the start,
-//! where smoothing has points on one side only). A reading that misses the
-//! prediction by more than [`MISS_SHRINK_MM`] halves Δ; a lost seam is
-//! retried at half the step (the end is found by bisection, dense again)
-//! before it counts as the seam's end.
+//! most 1.5× per step and starting from the minimum. The curvature ahead is
+//! not known yet: where the seam bends more than the last stops said (a
+//! corner), the reading misses the prediction — by more than
+//! [`MISS_REJECT_MM`], and that stop is not stored but retried at half the
+//! step. A lost seam is retried at half the step too (the end is found by
+//! bisection) before it counts as the seam's end.
 
 use super::TeachEnd;
 use super::predict::{frame_along, predict_next, stored_location, straight_next};
@@ -22,8 +23,12 @@ use crate::backend::center::Centered;
 use crate::backend::devices::{SeamPoint, SeamReading};
 use crate::geometry::Location;
 
-/// A prediction missed by more than this (|ys, zs|, mm) halves the next Δ.
-pub const MISS_SHRINK_MM: f64 = 1.0;
+/// A reading that misses the prediction by more than this (|ys, zs|, mm) is
+/// retried at half the step: 3σ of a miss with the paper's noise (a stop's
+/// 64 µm per axis plus the prediction's own), so about one stop in a hundred
+/// is retried for nothing, while a 12 mm corner entered at 4 mm (a miss of
+/// κΔ²/2 = 0.7 mm) is always caught.
+pub const MISS_REJECT_MM: f64 = 0.3;
 /// The window the end stops are sized for when it is chosen from the data
 /// afterwards (mm): what the paper's noise leads to.
 pub const AUTO_WINDOW_GUESS_MM: f64 = 14.0;
@@ -31,21 +36,18 @@ pub const AUTO_WINDOW_GUESS_MM: f64 = 14.0;
 pub const MAX_GROWTH: f64 = 1.5;
 
 /// The next adaptive step: the tangent turns by `max_turn_rad` at
-/// curvature `kappa`, growth limited, shrunk on a large miss, within bounds.
+/// curvature `kappa`, growth limited, within bounds.
 #[must_use]
 pub fn next_step_mm(
     step_mm: f64,
     kappa_per_mm: f64,
-    miss_mm: f64,
     max_turn_rad: f64,
     bounds_mm: (f64, f64),
 ) -> f64 {
     let by_curvature = max_turn_rad / kappa_per_mm.max(1e-9);
-    let mut next = by_curvature.min(step_mm * MAX_GROWTH);
-    if miss_mm > MISS_SHRINK_MM {
-        next = next.min(step_mm * 0.5);
-    }
-    next.clamp(bounds_mm.0, bounds_mm.1)
+    by_curvature
+        .min(step_mm * MAX_GROWTH)
+        .clamp(bounds_mm.0, bounds_mm.1)
 }
 
 /// The best method's loop, from a centered start, with the end stops.
@@ -188,17 +190,21 @@ fn run_inner(
                 ),
             ));
         };
+        let half = step * 0.5 >= p.min_step_mm * (1.0 - 1e-9);
+        if o.adapt && half && point.ys_mm.hypot(point.zs_mm) > MISS_REJECT_MM {
+            step *= 0.5;
+            *basis = reading;
+            continue;
+        }
         let measured = target * point.as_location();
         let window = o.predict_window_mm.max(3.5 * step);
         let stored = stored_location(&s.taught, &measured, o.predict, window);
         s.store(stored.location, point, step)?;
         *basis = reading;
         if o.adapt {
-            let miss = point.ys_mm.hypot(point.zs_mm);
             step = next_step_mm(
                 step,
                 stored.curvature_per_mm,
-                miss,
                 o.max_turn_deg.to_radians(),
                 bounds,
             );
@@ -214,13 +220,12 @@ mod tests {
     fn the_step_follows_the_curvature_within_bounds() {
         let turn = 4f64.to_radians();
         // Radius 25 mm: 4° of turn is 1.75 mm.
-        let d = next_step_mm(2.0, 1.0 / 25.0, 0.1, turn, (0.25, 3.0));
+        let d = next_step_mm(2.0, 1.0 / 25.0, turn, (0.25, 3.0));
         assert!((d - 25.0 * turn).abs() < 1e-12, "{d}");
         // Straight: grows by 1.5× per step, up to the bound.
-        assert!((next_step_mm(1.0, 0.0, 0.1, turn, (0.25, 3.0)) - 1.5).abs() < 1e-12);
-        assert!((next_step_mm(2.5, 0.0, 0.1, turn, (0.25, 3.0)) - 3.0).abs() < 1e-12);
-        // A large miss halves it; never below the minimum.
-        assert!((next_step_mm(1.0, 0.0, 2.0, turn, (0.25, 3.0)) - 0.5).abs() < 1e-12);
-        assert!((next_step_mm(0.3, 1.0, 2.0, turn, (0.25, 3.0)) - 0.25).abs() < 1e-12);
+        assert!((next_step_mm(1.0, 0.0, turn, (0.25, 3.0)) - 1.5).abs() < 1e-12);
+        assert!((next_step_mm(2.5, 0.0, turn, (0.25, 3.0)) - 3.0).abs() < 1e-12);
+        // Never below the minimum.
+        assert!((next_step_mm(0.3, 1.0, turn, (0.25, 3.0)) - 0.25).abs() < 1e-12);
     }
 }

@@ -30,7 +30,7 @@ pub mod fit;
 pub mod journal;
 pub mod predict;
 pub mod replay;
-mod session;
+pub mod session;
 pub mod smooth;
 pub mod steps;
 

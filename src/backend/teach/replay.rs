@@ -336,7 +336,7 @@ pub fn replay(
         if i > 0 {
             match cell.robot.move_to(&MoveRequest::linear(*loc, p.speed_mm_s)) {
                 Ok(_) => moves += 1,
-                Err(e @ (DeviceError::Refused(_) | DeviceError::Unreachable(_))) => {
+                Err(e) if super::session::is_out_of_reach(&e) => {
                     early = Some(format!("location {i} ({loc}) cannot be reached: {e}"));
                     break;
                 }

@@ -94,7 +94,7 @@ impl<'a> Session<'a> {
                 self.moves += 1;
                 Ok(())
             }
-            Err(e @ (DeviceError::Refused(_) | DeviceError::Unreachable(_))) => Err(Finish::end(
+            Err(e) if is_out_of_reach(&e) => Err(Finish::end(
                 TeachEnd::Unreachable,
                 format!("{what} at {target}: {e}"),
             )),
@@ -193,4 +193,21 @@ impl<'a> Session<'a> {
             )
         })
     }
+}
+
+/// Is this refusal about where the target is (out of reach, a joint limit,
+/// the workspace, a configuration change on the way) — the seam going where
+/// the robot cannot follow — rather than the cell's state (E-stop, enable)?
+#[must_use]
+pub fn is_out_of_reach(e: &DeviceError) -> bool {
+    use crate::backend::guard::SafetyError;
+    matches!(
+        e,
+        DeviceError::Unreachable(_)
+            | DeviceError::Refused(
+                SafetyError::PathUnreachable { .. }
+                    | SafetyError::ConfigurationChange { .. }
+                    | SafetyError::OutsideWorkspace { .. }
+            )
+    )
 }

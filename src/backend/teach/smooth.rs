@@ -21,7 +21,7 @@ use super::predict::frame_along;
 use crate::geometry::Location;
 
 /// A window holds at least this many distinct points; it widens until it does.
-pub const MIN_WINDOW_POINTS: usize = 5;
+pub const MIN_WINDOW_POINTS: usize = 4;
 /// The half windows the local choice climbs (mm).
 pub const WINDOW_LADDER_MM: [f64; 8] = [2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 14.0, 20.0];
 /// Lepski's rule: a wider fit must stay within this many σ (of the narrower
