@@ -155,13 +155,11 @@ fn a_damaged_line_is_caught_by_its_crc() {
 
 /// Lines of a journal file that hold a location.
 fn taught_lines(path: &std::path::Path) -> usize {
-    std::fs::read_to_string(path)
-        .map(|t| {
-            t.lines()
-                .filter(|l| l.contains("\"kind\":\"taught\""))
-                .count()
-        })
-        .unwrap_or(0)
+    std::fs::read_to_string(path).map_or(0, |t| {
+        t.lines()
+            .filter(|l| l.contains("\"kind\":\"taught\""))
+            .count()
+    })
 }
 
 #[test]
@@ -193,7 +191,7 @@ fn a_killed_teach_is_recovered_without_losing_a_location() {
             child.try_wait().expect("status").is_none(),
             "the teach ended before it was killed"
         );
-        assert!(t0.elapsed() < Duration::from_secs(60), "no progress");
+        assert!(t0.elapsed() < Duration::from_mins(1), "no progress");
         std::thread::sleep(Duration::from_millis(20));
     }
     assert!(
