@@ -23,12 +23,16 @@ use crate::backend::center::Centered;
 use crate::backend::devices::{SeamPoint, SeamReading};
 use crate::geometry::Location;
 
-/// A reading that misses the prediction by more than this (|ys, zs|, mm) is
-/// retried at half the step: 3σ of a miss with the paper's noise (a stop's
-/// 64 µm per axis plus the prediction's own), so about one stop in a hundred
-/// is retried for nothing, while a 12 mm corner entered at 4 mm (a miss of
-/// κΔ²/2 = 0.7 mm) is always caught.
+/// A reading that misses the prediction by more than this (|ys, zs|, mm),
+/// and by more than [`MISS_REJECT_SIGMAS`] times the recent misses' RMS, is
+/// retried at half the step. 0.3 mm is 3σ of a miss with the paper's noise at
+/// Δ = 1 mm (a stop's 64 µm per axis plus the prediction's own), so about one
+/// stop in a hundred is retried for nothing, while a 12 mm corner entered at
+/// 4 mm (a miss of κΔ²/2 = 0.7 mm) is caught.
 pub const MISS_REJECT_MM: f64 = 0.3;
+/// At long steps the prediction itself is noisier: a miss must also stand
+/// out this many times from the RMS of the recent ones.
+pub const MISS_REJECT_SIGMAS: f64 = 3.0;
 /// The window the end stops are sized for when it is chosen from the data
 /// afterwards (mm): what the paper's noise leads to.
 pub const AUTO_WINDOW_GUESS_MM: f64 = 14.0;
@@ -144,6 +148,8 @@ fn run_inner(
     }
     let mut step = if o.adapt { p.min_step_mm } else { p.step_mm };
     let bounds = (p.min_step_mm, p.max_step_mm);
+    // Mean square of the recent misses (mm²), for the rejection rule.
+    let mut miss2 = (MISS_REJECT_MM / MISS_REJECT_SIGMAS).powi(2);
     loop {
         if let Some(f) = s.length_reached() {
             return Err(f);
@@ -191,11 +197,14 @@ fn run_inner(
             ));
         };
         let half = step * 0.5 >= p.min_step_mm * (1.0 - 1e-9);
-        if o.adapt && half && point.ys_mm.hypot(point.zs_mm) > MISS_REJECT_MM {
+        let miss = point.ys_mm.hypot(point.zs_mm);
+        let limit = MISS_REJECT_MM.max(MISS_REJECT_SIGMAS * miss2.sqrt());
+        if o.adapt && half && miss > limit {
             step *= 0.5;
             *basis = reading;
             continue;
         }
+        miss2 = 0.9 * miss2 + 0.1 * miss * miss;
         let measured = target * point.as_location();
         let window = o.predict_window_mm.max(3.5 * step);
         let stored = stored_location(&s.taught, &measured, o.predict, window);

@@ -336,7 +336,8 @@ pub enum TeachEnd {
     Stopped,
     /// The operator aborted.
     Aborted,
-    /// The next location cannot be reached (the guard refused it).
+    /// The next location cannot be reached: out of reach, a joint limit, or
+    /// beyond the guard's limits for automatic motion.
     Unreachable,
     /// The journal could not be written; teaching stopped so that nothing
     /// taught goes unrecorded.
@@ -352,7 +353,7 @@ impl TeachEnd {
             TeachEnd::LengthLimit => "length limit reached",
             TeachEnd::Stopped => "stopped by the operator",
             TeachEnd::Aborted => "aborted by the operator",
-            TeachEnd::Unreachable => "the next location is out of reach",
+            TeachEnd::Unreachable => "the next location cannot be reached",
             TeachEnd::JournalFailed => "the journal could not be written",
         }
     }

@@ -196,8 +196,9 @@ impl<'a> Session<'a> {
 }
 
 /// Is this refusal about where the target is (out of reach, a joint limit,
-/// the workspace, a configuration change on the way) — the seam going where
-/// the robot cannot follow — rather than the cell's state (E-stop, enable)?
+/// the workspace, a configuration change on the way, a step or turn beyond
+/// the limits of automatic motion) — the seam going where the robot cannot
+/// follow it — rather than about the cell's state (E-stop, enable)?
 #[must_use]
 pub fn is_out_of_reach(e: &DeviceError) -> bool {
     use crate::backend::guard::SafetyError;
@@ -208,6 +209,8 @@ pub fn is_out_of_reach(e: &DeviceError) -> bool {
                 SafetyError::PathUnreachable { .. }
                     | SafetyError::ConfigurationChange { .. }
                     | SafetyError::OutsideWorkspace { .. }
+                    | SafetyError::StepTooLarge { .. }
+                    | SafetyError::RotationTooLarge { .. }
             )
     )
 }
