@@ -462,25 +462,28 @@ pub fn teach(
         kind: ConfirmKind::Positioned,
         message: "Put the sensor TCP at the start of the seam: xs along it (the direction of travel), zs toward the product. The robot will center on the seam and follow it.".into(),
     })?;
-    let centered = match center_on_seam(cell, ctx, &p.center) {
-        Ok(c) => c,
-        Err(e) => return Err(halted(cell, ctx, e)),
-    };
+    // The journal first: if it cannot be written, nothing moves.
     let tool = cell.tools.sensor;
     let date = crate::files::now_rfc3339();
     let header = journal::JournalHeader::new(&cell_name(cell), &date, &tool, p);
     let writer = match &p.journal {
-        Some(path) => match journal::JournalWriter::create(path, &header) {
-            Ok(w) => Some(w),
-            Err(e) => {
-                return Err(halted(
-                    cell,
-                    ctx,
-                    ProcedureError::Failed(format!("cannot start the journal: {e}")),
-                ));
-            }
-        },
+        Some(path) => Some(
+            journal::JournalWriter::create(path, &header)
+                .map_err(|e| ProcedureError::Failed(format!("cannot start the journal: {e}")))?,
+        ),
         None => None,
+    };
+    let centered = match center_on_seam(cell, ctx, &p.center) {
+        Ok(c) => c,
+        Err(e) => {
+            // Nothing was taught: the journal holds only its header.
+            if let Some(w) = writer {
+                let path = w.path().to_owned();
+                drop(w);
+                let _ = std::fs::remove_file(path);
+            }
+            return Err(halted(cell, ctx, e));
+        }
     };
     ctx.emit(ProcedureEvent::Step {
         index: 2,

@@ -128,8 +128,8 @@ pub fn predict_next(taught: &[TaughtPoint], step_mm: f64, window_mm: f64) -> Opt
         return straight_next(taught, step_mm);
     }
     let speed = fp.d1.norm().max(1e-9);
-    // The fit's parameter is the chord length of the taught locations; Δ is
-    // a distance along the seam.
+    // The fit's parameter is the taught arc length (steps projected on xs),
+    // nearly the seam's: |c'| ≈ 1; Δ is a distance along the seam.
     let ds = step_mm / speed;
     let origin = fp.at(ds);
     let tangent = fp.slope_at(ds);
@@ -152,7 +152,8 @@ pub struct Stored {
 /// Tangent: the derivative of a local fit through the last locations and this
 /// one when `fit_tangent`, else the chord from the previous location (the
 /// paper's frame). With `fit_tangent`, the previous location's xs is kept
-/// while the locations span less than [`MIN_FIT_SPAN_MM`]. The curvature comes from the fit either way.
+/// while the locations span less than [`MIN_FIT_SPAN_MM`]. The curvature
+/// comes from the fit either way.
 #[must_use]
 pub fn stored_location(
     taught: &[TaughtPoint],

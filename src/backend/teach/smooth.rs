@@ -5,13 +5,21 @@
 //! only the latter. What remains is independent from stop to stop, while the
 //! seam is smooth — so a local quadratic fit (LOESS, tricube weights) of the
 //! positions over arc length averages it out across neighbouring stops. A
-//! quadratic reproduces a circle's arc to third order, so the fit's bias on a
-//! seam of curvature κ is of order h⁴·|c''''|/280 (a few µm for h = 12 mm on
+//! quadratic follows a circle's arc to third order; its bias comes from the
+//! seam's fourth derivative, of order h⁴·|c⁽⁴⁾|/280 (4 µm for h = 12 mm on
 //! the paper's sine plate), far below the noise it removes.
 //!
-//! The tangent is the fit's derivative; the surface direction ys (measured
-//! through ρs) is fitted the same way; z = x × y. The result is resampled at a
-//! uniform spacing along the fitted curve.
+//! The window: by default chosen at each point by Lepski's rule
+//! ([`WINDOW_LADDER_MM`], [`LEPSKI_Z`]) — the widest whose fit agrees with
+//! every narrower one within their noise, the noise estimated from the data —
+//! so it is wide on gentle curves, narrow at a corner, and the narrowest on
+//! exact geometry. Or fixed, or one for the whole path by generalized
+//! cross-validation ([`choose_window_mm`]).
+//!
+//! The tangent is the derivative of a local cubic where the window is whole
+//! (a quadratic's slope is biased by the third derivative); the surface
+//! direction ys (measured through ρs) is fitted like the positions; z = x × y.
+//! The result is resampled at a uniform spacing along the fitted curve.
 
 use nalgebra::Vector3;
 
