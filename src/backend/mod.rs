@@ -9,6 +9,7 @@ pub mod focus;
 pub mod guard;
 pub mod procedure;
 pub mod tcp;
+pub mod teach;
 pub mod thread;
 
 pub use cell::{Cell, CellLayout, CellMode, CellTools, Clock, StopSignal, ToolKind};

@@ -47,6 +47,12 @@ pub enum Command {
     CalibrateTcp(calibrate::CalibrateTcpArgs),
     /// Calibrate the laser focus with the beam analyzer (fires the laser).
     CalibrateFocus(calibrate::CalibrateFocusArgs),
+    /// Teach the seam under the sensor (paper §4): center on it, follow it, store the path.
+    Teach(teach::TeachArgs),
+    /// Replay a taught path with the sensor or the laser tool and judge it (Fig. 6b).
+    Replay(teach::ReplayArgs),
+    /// Recover a path from the journal of an interrupted teach.
+    Recover(teach::RecoverArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -79,5 +85,8 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::ErrorTable(a) => calibrate::run_error_table(&a),
         Command::CalibrateTcp(a) => calibrate::run_calibrate_tcp(&a),
         Command::CalibrateFocus(a) => calibrate::run_calibrate_focus(&a),
+        Command::Teach(a) => teach::run_teach(&a),
+        Command::Replay(a) => teach::run_replay(&a),
+        Command::Recover(a) => teach::run_recover(&a),
     }
 }

@@ -453,6 +453,16 @@ pub const SHIPPED: &[(&str, &str)] = &[
         "helix.toml",
         include_str!("../../assets/scenarios/helix.toml"),
     ),
+    (
+        "sine.toml",
+        include_str!("../../assets/scenarios/sine.toml"),
+    ),
+    ("arc.toml", include_str!("../../assets/scenarios/arc.toml")),
+    (
+        "polyline.toml",
+        include_str!("../../assets/scenarios/polyline.toml"),
+    ),
+    ("gap.toml", include_str!("../../assets/scenarios/gap.toml")),
 ];
 
 impl Scenario {
