@@ -2,11 +2,11 @@
 //! in-process pipes: measurements through its codec, errors mapped back to
 //! the device errors, and the line re-opened after the analyzer hung up.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 use seampilot::backend::cell::RealClock;
-use seampilot::backend::devices::{BeamAnalyzer, DeviceError, Laser};
+use seampilot::backend::devices::{BeamAnalyzer, DeviceError};
 use seampilot::backend::devices::{MotionKind, MoveRequest};
 use seampilot::backend::serial::{AnalyzerTimings, Connector, Halves, SerialAnalyzer};
 use seampilot::backend::{Cell, ToolKind};
@@ -19,7 +19,7 @@ const PORT: &str = "/dev/ttyANALYZER";
 /// let the test hang one up.
 struct Analyzers {
     sim: SimCell,
-    stops: Vec<Arc<AtomicBool>>,
+    stops: Arc<Mutex<Vec<Arc<AtomicBool>>>>,
 }
 
 impl Connector for Analyzers {
@@ -30,7 +30,7 @@ impl Connector for Analyzers {
         let (pc_r, dev_w) = std::io::pipe()?;
         let (dev_r, pc_w) = std::io::pipe()?;
         let stop = Arc::new(AtomicBool::new(false));
-        self.stops.push(Arc::clone(&stop));
+        self.stops.lock().expect("flags").push(Arc::clone(&stop));
         let sim = self.sim.clone();
         std::thread::spawn(move || {
             let _ = serve_analyzer(&sim, (Box::new(dev_r), Box::new(dev_w)), &stop);
@@ -59,28 +59,13 @@ fn measurements_errors_and_a_reconnect() {
     let sim = SimCell::new(exact(), TimeMode::Virtual);
     let mut cell = sim.cell();
     over_the_analyzer(&mut cell);
-    let stops_probe: Vec<Arc<AtomicBool>> = Vec::new();
+    let flags = Arc::new(Mutex::new(Vec::<Arc<AtomicBool>>::new()));
     let conn = Analyzers {
         sim: sim.clone(),
-        stops: stops_probe,
+        stops: Arc::clone(&flags),
     };
-    // Keep a handle on the hang-up flags through a shared list.
-    let flags = Arc::new(std::sync::Mutex::new(Vec::<Arc<AtomicBool>>::new()));
-    struct Shared(Analyzers, Arc<std::sync::Mutex<Vec<Arc<AtomicBool>>>>);
-    impl Connector for Shared {
-        fn port(&self) -> &str {
-            self.0.port()
-        }
-        fn connect(&mut self) -> std::io::Result<Halves> {
-            let h = self.0.connect()?;
-            if let Some(f) = self.0.stops.last() {
-                self.1.lock().expect("flags").push(Arc::clone(f));
-            }
-            Ok(h)
-        }
-    }
     let mut analyzer = SerialAnalyzer::open(
-        Box::new(Shared(conn, Arc::clone(&flags))),
+        Box::new(conn),
         AnalyzerTimings {
             reply_timeout_s: 0.5,
             reconnect_initial_s: 0.0,

@@ -5,9 +5,13 @@
 pub mod cell;
 pub mod center;
 pub mod devices;
+pub mod focus;
 pub mod guard;
 pub mod procedure;
 pub mod serial;
+pub mod tcp;
+pub mod teach;
+pub mod thread;
 
 pub use cell::{Cell, CellLayout, CellMode, CellTools, Clock, StopSignal, ToolKind};
 pub use devices::{

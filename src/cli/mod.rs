@@ -2,10 +2,12 @@
 //! simulator; each subcommand runs one job headless and prints a report
 //! (`--json` for machines). Errors go to stderr and give a non-zero exit status.
 
-mod calibrate;
+pub mod calibrate;
 pub mod common;
+mod export;
 mod loc;
 mod monte_carlo;
+mod screenshots;
 mod sense;
 mod sim_device;
 mod teach;
@@ -36,6 +38,24 @@ pub enum Command {
     MonteCarlo(monte_carlo::McArgs),
     /// Serve the simulated controller on a pseudo-terminal (prints `device: /dev/pts/N`).
     SimDevice(sim_device::SimDeviceArgs),
+    /// Export a tool or a taught path to a controller language (or JSON, CSV).
+    Export(export::ExportArgs),
+    /// Import a tool definition from a controller file into a tool file.
+    Import(export::ImportArgs),
+    /// Render every GUI panel in a deterministic state to PNG files (1366×768).
+    Screenshots(screenshots::ScreenshotsArgs),
+    /// Table 1: the errors of V by rotation axis and method (paper eq. 7).
+    ErrorTable(calibrate::ErrorTableArgs),
+    /// Calibrate the seam sensor's TCP on the calibration plates.
+    CalibrateTcp(calibrate::CalibrateTcpArgs),
+    /// Calibrate the laser focus with the beam analyzer (fires the laser).
+    CalibrateFocus(calibrate::CalibrateFocusArgs),
+    /// Teach the seam under the sensor (paper §4): center on it, follow it, store the path.
+    Teach(teach::TeachArgs),
+    /// Replay a taught path with the sensor or the laser tool and judge it (Fig. 6b).
+    Replay(teach::ReplayArgs),
+    /// Recover a path from the journal of an interrupted teach.
+    Recover(teach::RecoverArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -63,5 +83,14 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Sense(a) => sense::run(&a),
         Command::MonteCarlo(a) => monte_carlo::run(&a),
         Command::SimDevice(a) => sim_device::run(&a),
+        Command::Export(a) => export::run_export(&a),
+        Command::Import(a) => export::run_import(&a),
+        Command::Screenshots(a) => screenshots::run(&a),
+        Command::ErrorTable(a) => calibrate::run_error_table(&a),
+        Command::CalibrateTcp(a) => calibrate::run_calibrate_tcp(&a),
+        Command::CalibrateFocus(a) => calibrate::run_calibrate_focus(&a),
+        Command::Teach(a) => teach::run_teach(&a),
+        Command::Replay(a) => teach::run_replay(&a),
+        Command::Recover(a) => teach::run_recover(&a),
     }
 }

@@ -758,6 +758,11 @@ pub fn serve_analyzer(
             Err(e) if transient(&e) => continue,
             Err(e) => return Err(e),
         };
+        // Hung up while the request was on its way: it goes unanswered and
+        // the line closes (the writer is dropped).
+        if shutdown.load(Ordering::SeqCst) {
+            return Ok(());
+        }
         let Ok(req) = decode_sentence(&raw).and_then(|f| AnalyzerRequest::decode(&f)) else {
             continue;
         };
