@@ -297,3 +297,94 @@ fn sensor_tcp_calibration_through_the_backend() {
         );
     }
 }
+
+#[test]
+fn teach_and_replay_through_the_backend() {
+    use seampilot::backend::procedure::ProcedureEvent;
+    use seampilot::backend::teach::ReplayParams;
+    let text = seampilot::sim::scenario::SHIPPED
+        .iter()
+        .find(|(f, _)| *f == "sine.toml")
+        .expect("shipped")
+        .1
+        .replace("preset = \"paper\"", "preset = \"none\"");
+    let scenario = Scenario::from_str_at(&text, "sine.toml", None).expect("valid");
+    let b = Backend::spawn(Box::new(|| {}));
+    b.send(Command::Connect(CellConfig::Simulator {
+        scenario: Box::new(scenario),
+        time: TimeMode::Virtual,
+    }))
+    .expect("send");
+    let Event::Connected(conn) = wait_for(&b, Duration::from_secs(10), |e| {
+        matches!(e, Event::Connected(_))
+    }) else {
+        unreachable!()
+    };
+    let start = conn
+        .layout
+        .teach_start
+        .expect("the scenario has a teach start");
+    b.send(Command::MoveTo {
+        target: start,
+        speed_mm_s: 100.0,
+        kind: MotionKind::Joint,
+    })
+    .expect("send");
+    // Teach, counting the locations the GUI would plot live.
+    b.send(Command::Start(ProcedureRequest::Teach(Box::default())))
+        .expect("send");
+    let mut taught_events = 0usize;
+    let end = Instant::now() + Duration::from_mins(2);
+    let report = loop {
+        assert!(Instant::now() < end, "the teach did not finish");
+        match b.recv_timeout(Duration::from_millis(50)) {
+            Some(Event::AwaitingConfirmation(_)) => b.send(Command::Confirm(true)).expect("send"),
+            Some(Event::Procedure(ProcedureEvent::Taught { .. })) => taught_events += 1,
+            Some(Event::Finished { result, .. }) => {
+                let ProcedureOutcome::Teach(r) = *result.expect("taught") else {
+                    panic!("unexpected outcome");
+                };
+                break r;
+            }
+            _ => {}
+        }
+    };
+    assert_eq!(
+        taught_events,
+        report.raw.len(),
+        "every stop reached the GUI"
+    );
+    assert!(report.length_mm > 50.0, "{} mm", report.length_mm);
+    // Noise-free, taught with the assumed sensor tool: the path is the true
+    // seam carried by the tool's error (about 1.3 mm here), the same at
+    // every location to within a few tens of µm.
+    let acc = report.accuracy.as_ref().expect("simulator truth");
+    assert_eq!(acc.points, report.path.points.len());
+    let lo = acc
+        .per_point_um
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let hi = acc.per_point_um.iter().copied().fold(0.0, f64::max);
+    assert!(lo > 500.0 && hi - lo < 40.0, "{lo:.0}…{hi:.0} µm");
+    // Replay with the same tool: the sensor sees the seam where the path
+    // says. The approach is an automatic move (short steps only): the
+    // operator brings the robot near the path's start first.
+    b.send(Command::MoveTo {
+        target: report.locations()[0] * Location::translation(0.0, 0.0, -10.0),
+        speed_mm_s: 100.0,
+        kind: MotionKind::Joint,
+    })
+    .expect("send");
+    let p = ReplayParams {
+        locations: report.locations(),
+        ..ReplayParams::default()
+    };
+    let outcome = run(&b, ProcedureRequest::Replay(Box::new(p)), true).expect("replayed");
+    let ProcedureOutcome::Replay(r) = *outcome else {
+        panic!("unexpected outcome");
+    };
+    assert!(r.completed && r.pass, "{}", r.verdict);
+    assert_eq!(r.visited, report.path.points.len());
+    assert!(r.max_abs_ys_um < 30.0 && r.max_abs_zs_um < 30.0, "{r:?}");
+}

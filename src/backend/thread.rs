@@ -26,6 +26,7 @@ use super::procedure::{
     ConfirmRequest, ProcedureContext, ProcedureError, ProcedureEvent, run_safely,
 };
 use super::tcp::{TcpParams, TcpReport, calibrate_tcp};
+use super::teach::{ReplayParams, ReplayReport, TeachParams, TeachReport, replay, teach};
 use crate::geometry::Location;
 use crate::sim::{Scenario, SimCell, TimeMode};
 
@@ -70,6 +71,10 @@ pub enum ProcedureRequest {
     CalibrateTcp(Box<TcpParams>),
     /// Calibrate the laser focus with the beam analyzer.
     CalibrateFocus(Box<FocusParams>),
+    /// Teach the seam under the sensor (paper §4).
+    Teach(Box<TeachParams>),
+    /// Replay a taught path and judge it (Fig. 6b).
+    Replay(Box<ReplayParams>),
 }
 
 impl ProcedureRequest {
@@ -80,6 +85,8 @@ impl ProcedureRequest {
             Self::CenterOnSeam(_) => "center on seam",
             Self::CalibrateTcp(_) => "sensor TCP calibration",
             Self::CalibrateFocus(_) => "laser-focus calibration",
+            Self::Teach(_) => "seam teaching",
+            Self::Replay(_) => "replay",
         }
     }
 }
@@ -94,6 +101,10 @@ pub enum ProcedureOutcome {
     Tcp(Box<TcpReport>),
     /// Laser-focus calibration.
     Focus(Box<FocusReport>),
+    /// Seam teaching.
+    Teach(Box<TeachReport>),
+    /// Replay.
+    Replay(Box<ReplayReport>),
 }
 
 /// What the GUI (or a CLI command) asks of the backend.
@@ -756,6 +767,10 @@ pub fn run_procedure(
         ProcedureRequest::CalibrateFocus(p) => {
             calibrate_focus(cell, ctx, p).map(|r| ProcedureOutcome::Focus(Box::new(r)))
         }
+        ProcedureRequest::Teach(p) => run_safely(cell, ctx, |cell, ctx| teach(cell, ctx, p))
+            .map(|r| ProcedureOutcome::Teach(Box::new(r))),
+        ProcedureRequest::Replay(p) => run_safely(cell, ctx, |cell, ctx| replay(cell, ctx, p))
+            .map(|r| ProcedureOutcome::Replay(Box::new(r))),
     }
 }
 
