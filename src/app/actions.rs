@@ -3,6 +3,7 @@
 //! frame ([`super::SeamPilotApp`]), turning them into backend
 //! [`Command`]s — so no widget talks to the cell itself.
 
+use crate::backend::serial::SerialConfig;
 use crate::backend::thread::{CellConfig, Command, JogFrame, Level};
 use crate::panels::Panel;
 use crate::sim::{Scenario, TimeMode};
@@ -102,16 +103,6 @@ pub enum ConnectError {
     /// No port was given.
     #[error("give the controller's serial port (e.g. /dev/ttyUSB0 or COM3)")]
     NoPort,
-    /// The serial driver is not part of this build.
-    #[error(
-        "the serial cell driver is not part of this build yet: cannot open {port} at {baud} baud"
-    )]
-    SerialUnavailable {
-        /// The port asked for.
-        port: String,
-        /// The baud rate asked for.
-        baud: u32,
-    },
 }
 
 /// Load a scenario reference.
@@ -126,11 +117,14 @@ pub fn load_scenario(r: &ScenarioRef) -> Result<Scenario, crate::sim::ScenarioEr
 }
 
 /// The backend configuration for a request. This is the one place the GUI
-/// turns a connection request into a cell: the serial variant is wired here.
+/// turns a connection request into a cell. A serial cell is described as
+/// [`SerialConfig::new`] does (an RX90, the default safety limits, both
+/// tools at the flange, no start poses) until the operator sets its tools;
+/// whether the port opens is the backend's answer (`Disconnected` with the
+/// reason, naming the port).
 ///
 /// # Errors
-/// A scenario that does not load; a serial request without a port; serial
-/// cells in this build.
+/// A scenario that does not load; a serial request without a port.
 pub fn cell_config(req: &ConnectRequest, time: TimeMode) -> Result<CellConfig, ConnectError> {
     match req {
         ConnectRequest::Simulator(r) => Ok(CellConfig::Simulator {
@@ -138,13 +132,14 @@ pub fn cell_config(req: &ConnectRequest, time: TimeMode) -> Result<CellConfig, C
             time,
         }),
         ConnectRequest::Serial { port, baud } => {
-            if port.trim().is_empty() {
+            let port = port.trim();
+            if port.is_empty() {
                 return Err(ConnectError::NoPort);
             }
-            Err(ConnectError::SerialUnavailable {
-                port: port.trim().to_owned(),
+            Ok(CellConfig::Serial(Box::new(SerialConfig {
                 baud: *baud,
-            })
+                ..SerialConfig::new(port)
+            })))
         }
     }
 }
@@ -180,8 +175,21 @@ mod tests {
             port: "/dev/ttyUSB0".into(),
             baud: 115_200,
         };
-        let e = cell_config(&serial, TimeMode::Virtual).expect_err("not in this build");
-        assert!(e.to_string().contains("/dev/ttyUSB0 at 115200 baud"), "{e}");
+        match cell_config(&serial, TimeMode::Virtual) {
+            Ok(CellConfig::Serial(cfg)) => {
+                assert_eq!((cfg.port.as_str(), cfg.baud), ("/dev/ttyUSB0", 115_200));
+                assert_eq!(cfg.analyzer_port, None);
+            }
+            other => panic!("{other:?}"),
+        }
+        let padded = ConnectRequest::Serial {
+            port: " /dev/ttyS1 ".into(),
+            baud: 9600,
+        };
+        assert!(matches!(
+            cell_config(&padded, TimeMode::Virtual),
+            Ok(CellConfig::Serial(c)) if c.port == "/dev/ttyS1" && c.baud == 9600
+        ));
         let empty = ConnectRequest::Serial {
             port: " ".into(),
             baud: 9600,

@@ -25,6 +25,7 @@ use super::focus::{FocusParams, FocusReport, calibrate_focus};
 use super::procedure::{
     ConfirmRequest, ProcedureContext, ProcedureError, ProcedureEvent, run_safely,
 };
+use super::serial::{SerialConfig, open_serial_cell};
 use super::tcp::{TcpParams, TcpReport, calibrate_tcp};
 use super::teach::{ReplayParams, ReplayReport, TeachParams, TeachReport, replay, teach};
 use crate::geometry::Location;
@@ -50,6 +51,10 @@ pub enum CellConfig {
         /// Virtual (instant) or real time.
         time: TimeMode,
     },
+    /// The real cell over serial lines (or `seampilot sim-device`): the
+    /// controller's port and baud rate, the beam analyzer's if it has its
+    /// own line, and the cell's description (model, limits, tools, layout).
+    Serial(Box<SerialConfig>),
 }
 
 /// The frame a jog moves in.
@@ -578,6 +583,31 @@ impl Worker {
         self.send_state();
     }
 
+    /// Open the serial cell on the handle's stop signal (so STOP reaches the
+    /// line at once, as the devices watch it), or report why not, naming
+    /// the port.
+    fn connect_serial(&mut self, cfg: &SerialConfig) {
+        let what = match &cfg.analyzer_port {
+            Some(a) => format!(
+                "{} at {} baud (beam analyzer on {a} at {} baud)",
+                cfg.port, cfg.baud, cfg.analyzer_baud
+            ),
+            None => format!("{} at {} baud", cfg.port, cfg.baud),
+        };
+        match open_serial_cell(cfg, self.stop.clone()) {
+            Ok(cell) => {
+                self.out.log(
+                    Level::Info,
+                    format!("connected to the controller on {what}"),
+                );
+                self.attach(cell, None);
+            }
+            Err(e) => self.out.send(Event::Disconnected {
+                reason: Some(format!("cannot connect to the controller on {what}: {e}")),
+            }),
+        }
+    }
+
     fn command(&mut self, cmd: Command) -> Flow {
         match cmd {
             Command::Shutdown => return Flow::Exit,
@@ -595,11 +625,18 @@ impl Worker {
                         );
                         self.attach(sim.cell(), Some(sc));
                     }
+                    CellConfig::Serial(cfg) => self.connect_serial(&cfg),
                 }
             }
             Command::Disconnect => {
                 if let Some(mut cell) = self.cell.take() {
-                    let _ = cell.halt();
+                    // The robot stops (and the laser goes off) before the
+                    // line closes: dropping the cell closes a serial line.
+                    if let Err(e) = cell.halt() {
+                        self.out
+                            .log(Level::Warning, format!("halting before disconnecting: {e}"));
+                    }
+                    drop(cell);
                     self.out.send(Event::Disconnected { reason: None });
                 }
             }

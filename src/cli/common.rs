@@ -119,6 +119,9 @@ pub struct Session {
     pub mode: crate::backend::CellMode,
     /// The cell's layout hints.
     pub layout: crate::backend::CellLayout,
+    /// The cell's tool table as connected (the caller keeps it up to date
+    /// when it sends `SetTool`).
+    pub tools: crate::backend::CellTools,
 }
 
 impl Session {
@@ -139,6 +142,7 @@ impl Session {
                     verbose,
                     mode: c.mode,
                     layout: c.layout,
+                    tools: c.tools,
                 });
             }
         }

@@ -1,8 +1,13 @@
 //! `seampilot teach`, `replay` and `recover`, and `monte-carlo --procedure teach`.
 //!
-//! Each runs as an operator would: the robot is first put where the operator
-//! would put it (an operator joint move of the tool to the scenario's start),
-//! then the procedure runs headless with a [`RecordingContext`].
+//! `teach` and `replay` run on the backend thread, as the GUI does (a headless
+//! [`Session`]), on the simulator (`--scenario`) or the real cell (`--port`):
+//! the robot is first put where the operator would put it (an operator joint
+//! move of the tool to the cell's start), tool overrides are set with
+//! `SetTool`, then the procedure runs and its confirmations are answered.
+//! The simulator-only options (`--real-time`, `--compare`, `true` tools) are
+//! refused with `--port`. The Monte Carlo arm calls the procedure directly on
+//! fresh simulated cells with a [`RecordingContext`].
 
 use std::path::{Path, PathBuf};
 
@@ -10,7 +15,7 @@ use anyhow::{Context, anyhow, bail};
 use clap::{Args, ValueEnum};
 use serde_json::{Value, json};
 
-use super::common::{CellArgs, OpenedCell, load_scenario};
+use super::common::{Answer, CellArgs, OpenedCell, Session, load_scenario};
 use super::monte_carlo::McArgs;
 use crate::backend::Cell;
 use crate::backend::cell::ToolKind;
@@ -18,8 +23,9 @@ use crate::backend::devices::{MotionKind, MoveRequest};
 use crate::backend::procedure::RecordingContext;
 use crate::backend::teach::{
     PathAccuracy, ReplayParams, ReplayReport, TeachEnd, TeachMethod, TeachOptions, TeachParams,
-    TeachReport, build_path, journal, replay, teach,
+    TeachReport, build_path, journal, teach,
 };
+use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::files::path::PathFile;
 use crate::files::tool::ToolFile;
 use crate::geometry::Location;
@@ -77,23 +83,33 @@ pub struct ToolOverrides {
 }
 
 impl ToolOverrides {
-    fn apply(&self, cell: &mut Cell) -> anyhow::Result<()> {
-        if let Some(a) = &self.sensor_tool {
-            cell.tools.sensor = tool_from(a, cell, ToolKind::Sensor)?;
+    /// The tool definitions these overrides ask for, resolved on the opened
+    /// cell (`true` needs the simulator's truth).
+    fn resolve(&self, opened: &OpenedCell) -> anyhow::Result<Vec<(ToolKind, Location)>> {
+        let mut set = Vec::new();
+        for (arg, kind) in [
+            (&self.sensor_tool, ToolKind::Sensor),
+            (&self.laser_tool, ToolKind::Laser),
+        ] {
+            if let Some(a) = arg {
+                set.push((kind, tool_from(a, &opened.cell, kind)?));
+            }
         }
-        if let Some(a) = &self.laser_tool {
-            cell.tools.laser = tool_from(a, cell, ToolKind::Laser)?;
-        }
-        Ok(())
+        Ok(set)
     }
 }
 
 fn tool_from(arg: &str, cell: &Cell, kind: ToolKind) -> anyhow::Result<Location> {
+    let flag = match kind {
+        ToolKind::Sensor => "--sensor-tool",
+        ToolKind::Laser => "--laser-tool",
+    };
     if arg == "true" {
-        let truth = cell
-            .truth
-            .as_deref()
-            .ok_or_else(|| anyhow!("`true` tools exist only in the simulator"))?;
+        let truth = cell.truth.as_deref().ok_or_else(|| {
+            anyhow!(
+                "{flag} true: the true tool exists only in the simulator (--scenario without --port); give a tool file"
+            )
+        })?;
         return Ok(match kind {
             ToolKind::Sensor => truth.true_sensor_tool(),
             ToolKind::Laser => truth.true_laser_tool(),
@@ -204,32 +220,65 @@ impl TeachArgs {
     }
 }
 
-/// Open the cell (virtual or real time), apply the tool overrides.
-fn open(
-    cell: &CellArgs,
-    real_time: Option<f64>,
-    tools: &ToolOverrides,
-) -> anyhow::Result<OpenedCell> {
-    let mut opened = match (real_time, &cell.scenario) {
-        (Some(speed), Some(s)) => {
-            if !(speed > 0.0) {
-                bail!("--real-time needs a positive speed factor, got {speed}");
-            }
-            let mut sc = load_scenario(s)?;
-            if let Some(seed) = cell.seed {
-                sc.seed = seed;
-            }
-            let sim = SimCell::new(sc, TimeMode::Real { speed });
-            OpenedCell {
-                cell: sim.cell(),
-                sim: Some(sim),
-            }
-        }
-        (Some(_), None) => bail!("--real-time applies to the simulator (--scenario) only"),
-        (None, _) => cell.open()?,
+/// Open the cell: the simulator on virtual time, on real time with
+/// `--real-time` (simulator only), or the serial cell with `--port`.
+fn open(cell: &CellArgs, real_time: Option<f64>) -> anyhow::Result<OpenedCell> {
+    let Some(speed) = real_time else {
+        return cell.open();
     };
-    tools.apply(&mut opened.cell)?;
-    Ok(opened)
+    if cell.port.is_some() {
+        bail!(
+            "--real-time applies to the simulator only, not with --port (the real cell runs in real time)"
+        );
+    }
+    let Some(s) = &cell.scenario else {
+        bail!("--real-time applies to the simulator (--scenario) only");
+    };
+    if !(speed > 0.0) {
+        bail!("--real-time needs a positive speed factor, got {speed}");
+    }
+    let mut sc = load_scenario(s)?;
+    if let Some(seed) = cell.seed {
+        sc.seed = seed;
+    }
+    let sim = SimCell::new(sc, TimeMode::Real { speed });
+    Ok(OpenedCell {
+        cell: sim.cell(),
+        sim: Some(sim),
+    })
+}
+
+/// Hand the opened cell to the backend thread (as the GUI does) and set the
+/// tool overrides there with `SetTool`.
+fn session(opened: OpenedCell, tools: &ToolOverrides, verbose: bool) -> anyhow::Result<Session> {
+    let set = tools.resolve(&opened)?;
+    let mut session = Session::start(opened, Answer::Yes, verbose)?;
+    session.command(
+        set.iter()
+            .map(|&(kind, tool)| Command::SetTool { kind, tool })
+            .collect(),
+    )?;
+    for (kind, tool) in set {
+        match kind {
+            ToolKind::Sensor => session.tools.sensor = tool,
+            ToolKind::Laser => session.tools.laser = tool,
+        }
+    }
+    Ok(session)
+}
+
+/// Put the sensor at the teach start (where the cell's layout says an
+/// operator would; where it is if there is none) and teach, on the backend.
+fn teach_on(session: &Session, p: &TeachParams) -> anyhow::Result<TeachReport> {
+    if let Some(start) = session.layout.teach_start {
+        session.operator_to(ToolKind::Sensor, Some(start), "teach start")?;
+    }
+    let (result, _) = session.run(ProcedureRequest::Teach(Box::new(p.clone())))?;
+    match result {
+        Ok(ProcedureOutcome::Teach(r)) => Ok(*r),
+        Ok(_) => bail!("the backend returned another procedure's result"),
+        Err(e) => Err(e.into()),
+    }
 }
 
 /// The operator's move: `kind`'s TCP to `target` (joint move).
@@ -245,22 +294,14 @@ fn position(cell: &mut Cell, kind: ToolKind, target: &Location) -> anyhow::Resul
     Ok(())
 }
 
-/// Put the sensor at the teach start (where the scenario says an operator
-/// would) and teach.
-fn teach_once(
-    opened: &mut OpenedCell,
-    p: &TeachParams,
-    quiet: bool,
-) -> anyhow::Result<TeachReport> {
+/// Put the sensor at the teach start and teach, directly on the cell (the
+/// Monte Carlo runs: thousands of teaches need no backend thread each).
+fn teach_once(opened: &mut OpenedCell, p: &TeachParams) -> anyhow::Result<TeachReport> {
     let cell = &mut opened.cell;
     if let Some(start) = cell.layout.teach_start {
         position(cell, ToolKind::Sensor, &start)?;
     }
-    let mut ctx = if quiet {
-        RecordingContext::quiet(cell.stop.clone())
-    } else {
-        RecordingContext::new(cell.stop.clone())
-    };
+    let mut ctx = RecordingContext::quiet(cell.stop.clone());
     Ok(teach(cell, &mut ctx, p)?)
 }
 
@@ -335,8 +376,10 @@ pub fn run_teach(args: &TeachArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|o| PathBuf::from(format!("{}.journal.jsonl", o.display())));
     p.journal = args.journal.clone().or_else(|| default_journal.clone());
-    let mut opened = open(&args.cell, args.real_time, &args.tools)?;
-    let r = teach_once(&mut opened, &p, false)?;
+    p.validate()?;
+    let session = session(open(&args.cell, args.real_time)?, &args.tools, !args.json)?;
+    let r = teach_on(&session, &p)?;
+    drop(session);
     if let Some(out) = &args.out {
         r.path.save(out)?;
         if args.journal.is_none()
@@ -403,10 +446,19 @@ fn compare_rows(p: &TeachParams) -> Vec<(String, TeachParams)> {
 }
 
 fn run_compare(args: &TeachArgs) -> anyhow::Result<()> {
+    if args.cell.port.is_some() {
+        bail!(
+            "--compare teaches the same seam six times on fresh simulated cells: simulator only, not with --port"
+        );
+    }
+    if args.real_time.is_some() {
+        bail!("--compare runs on virtual time: not with --real-time");
+    }
     let mut rows = Vec::new();
     for (name, p) in compare_rows(&args.params()) {
-        let mut opened = open(&args.cell, None, &args.tools)?;
-        let r = teach_once(&mut opened, &p, true)?;
+        p.validate()?;
+        let session = session(open(&args.cell, None)?, &args.tools, false)?;
+        let r = teach_on(&session, &p).with_context(|| format!("variant {name}"))?;
         rows.push((name, r));
     }
     if args.json {
@@ -503,14 +555,13 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         };
         path = path.offset(dx, dy, dz);
     }
-    let mut opened = open(&args.cell, None, &args.tools)?;
-    let cell = &mut opened.cell;
+    let session = session(open(&args.cell, None)?, &args.tools, !args.json)?;
     let kind: ToolKind = args.tool.into();
     let taught_with = path.tool_location();
-    if kind == ToolKind::Sensor && !taught_with.approx_eq(&cell.tools.sensor, 1e-6, 1e-9) {
+    if kind == ToolKind::Sensor && !taught_with.approx_eq(&session.tools.sensor, 1e-6, 1e-9) {
         eprintln!(
             "seampilot: warning: the path was taught with sensor tool {taught_with}, the cell's is {}",
-            cell.tools.sensor
+            session.tools.sensor
         );
     }
     let mut p = ReplayParams::for_path(&path, kind);
@@ -519,13 +570,19 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         .locations
         .first()
         .ok_or_else(|| anyhow!("the path has no locations: {}", args.path.display()))?;
-    position(
-        cell,
+    let planned = p.locations.len();
+    session.operator_to(
         kind,
-        &(first * Location::translation(0.0, 0.0, -p.approach_mm)),
+        Some(first * Location::translation(0.0, 0.0, -p.approach_mm)),
+        "approach of the path's first location",
     )?;
-    let mut ctx = RecordingContext::new(cell.stop.clone());
-    let r = replay(cell, &mut ctx, &p)?;
+    let (result, _) = session.run(ProcedureRequest::Replay(Box::new(p)))?;
+    drop(session);
+    let r = match result {
+        Ok(ProcedureOutcome::Replay(r)) => r,
+        Ok(_) => bail!("the backend returned another procedure's result"),
+        Err(e) => return Err(e.into()),
+    };
     if args.json {
         println!("{}", replay_json(&r));
     } else {
@@ -537,7 +594,7 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
                 ToolKind::Laser => "laser",
             },
             r.visited,
-            p.locations.len(),
+            planned,
             r.moves,
             r.robot_time_s
         );
@@ -696,7 +753,7 @@ pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
             sim: Some(sim),
         };
         opened.cell.tools.sensor = tool_from("true", &opened.cell, ToolKind::Sensor)?;
-        let r = teach_once(&mut opened, &p, true).with_context(|| format!("run {i}"))?;
+        let r = teach_once(&mut opened, &p).with_context(|| format!("run {i}"))?;
         let a = r
             .accuracy
             .ok_or_else(|| anyhow!("run {i}: no truth to judge against"))?;

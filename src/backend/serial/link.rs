@@ -335,6 +335,23 @@ impl Drop for Owner {
     }
 }
 
+/// `ERR 21`'s message in the documented form (`docs/protocol.md`,
+/// `collision: the PART would be D mm inside the WITH`, what the simulated
+/// controller sends) as the typed [`DeviceError::Collision`], so that the
+/// planners skip a colliding pose over the line as they do in-process.
+/// Any other message stays a [`DeviceError::Remote`].
+fn parse_collision(message: &str) -> Option<DeviceError> {
+    let rest = message.strip_prefix("collision: the ")?;
+    let (part, rest) = rest.split_once(" would be ")?;
+    let (depth, with) = rest.split_once(" mm inside the ")?;
+    let depth_mm: f64 = depth.trim().parse().ok()?;
+    (!part.is_empty() && !with.is_empty() && depth_mm.is_finite()).then(|| DeviceError::Collision {
+        part: part.to_owned(),
+        with: with.to_owned(),
+        depth_mm,
+    })
+}
+
 fn transient(e: &io::Error) -> bool {
     matches!(
         e.kind(),
@@ -581,6 +598,7 @@ impl Shared {
                 "the controller's heartbeat watchdog stopped the motion ({message})"
             )),
             code::LASER => DeviceError::Laser(message.to_owned()),
+            code::COLLISION if let Some(e) = parse_collision(message) => e,
             _ => DeviceError::Remote {
                 code,
                 message: format!("{message} on {}", self.port),
@@ -888,5 +906,42 @@ fn beat(sh: &Shared) {
     }
     if sh.send(&format!("{seq} HB")).is_err() {
         sh.forget_reply(seq);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_collision_message_in_the_documented_form_is_typed() {
+        let sent = DeviceError::Collision {
+            part: "laser nozzle".into(),
+            with: "calibration plates".into(),
+            depth_mm: 1.25,
+        }
+        .to_string();
+        match parse_collision(&sent) {
+            Some(DeviceError::Collision {
+                part,
+                with,
+                depth_mm,
+            }) => {
+                assert_eq!(
+                    (part.as_str(), with.as_str()),
+                    ("laser nozzle", "calibration plates")
+                );
+                // The message carries one decimal.
+                assert!((depth_mm - 1.2).abs() < 0.051, "{depth_mm}");
+            }
+            other => panic!("{other:?}"),
+        }
+        for free in [
+            "target out of range",
+            "collision: the arm",
+            "collision: the x would be NaN mm inside the y",
+        ] {
+            assert!(parse_collision(free).is_none(), "{free}");
+        }
     }
 }
