@@ -67,3 +67,33 @@ fn emergency_stop() {
 fn enable_released() {
     check(FaultKind::EnableOff);
 }
+
+/// Seeds per kind of the teach under faults in the default test run.
+const TEACH_RUNS: u64 = 2;
+
+#[test]
+fn the_taught_journal_is_intact_under_every_fault() {
+    use seampilot::sim::device::campaign::run_teach_one;
+    let scenario = Scenario::paper().expect("shipped");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut journalled = 0;
+    for kind in FaultKind::ALL {
+        for i in 0..TEACH_RUNS {
+            let j = dir
+                .path()
+                .join(format!("{}-{i}.journal.jsonl", kind.name()));
+            let r = run_teach_one(&scenario, kind, 200 + i, &j);
+            eprintln!(
+                "{} seed {}: {:?}, {} journalled",
+                kind.name(),
+                r.seed,
+                r.outcome,
+                r.journalled
+            );
+            assert!(r.holds(), "{r:#?}");
+            journalled += r.journalled;
+        }
+    }
+    // Not every run failed before teaching anything.
+    assert!(journalled > 0);
+}

@@ -83,6 +83,21 @@ pub struct ToolOverrides {
 }
 
 impl ToolOverrides {
+    /// Refuse `true` tools over serial before anything is opened.
+    fn check(&self, cell: &CellArgs) -> anyhow::Result<()> {
+        for (arg, flag) in [
+            (&self.sensor_tool, "--sensor-tool"),
+            (&self.laser_tool, "--laser-tool"),
+        ] {
+            if cell.port.is_some() && arg.as_deref() == Some("true") {
+                bail!(
+                    "{flag} true: the true tool exists only in the simulator (--scenario without --port); give a tool file"
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// The tool definitions these overrides ask for, resolved on the opened
     /// cell (`true` needs the simulator's truth).
     fn resolve(&self, opened: &OpenedCell) -> anyhow::Result<Vec<(ToolKind, Location)>> {
@@ -377,6 +392,7 @@ pub fn run_teach(args: &TeachArgs) -> anyhow::Result<()> {
         .map(|o| PathBuf::from(format!("{}.journal.jsonl", o.display())));
     p.journal = args.journal.clone().or_else(|| default_journal.clone());
     p.validate()?;
+    args.tools.check(&args.cell)?;
     let session = session(open(&args.cell, args.real_time)?, &args.tools, !args.json)?;
     let r = teach_on(&session, &p)?;
     drop(session);
@@ -555,6 +571,7 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         };
         path = path.offset(dx, dy, dz);
     }
+    args.tools.check(&args.cell)?;
     let session = session(open(&args.cell, None)?, &args.tools, !args.json)?;
     let kind: ToolKind = args.tool.into();
     let taught_with = path.tool_location();

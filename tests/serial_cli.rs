@@ -1,0 +1,248 @@
+//! The procedure commands over a real pty: `seampilot sim-device` runs as a
+//! child process (it prints `device: /dev/pts/N` first), and
+//! `calibrate-tcp --port`, `teach --port` and `replay --port` run against it
+//! as separate processes — the whole path an operator's command takes. Their
+//! results are compared with the same commands on `--scenario` (in-process)
+//! with the same scenario and seed, and the calibrated tool with the
+//! scenario's true tool. Also: the simulator-only options are refused over
+//! serial, and a port that does not exist is named in the error.
+//!
+//! Why the results are close but not equal: the simulated controller streams
+//! sensor samples at its own rate, so the sensor's noise draws differ from
+//! the in-process run's, while the robot's per-move errors (drawn in the
+//! order of the moves) are shared as long as both runs make the same moves.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+
+use serde_json::Value;
+
+/// `seampilot sim-device` as a child process, killed when dropped.
+struct SimDevice {
+    child: Child,
+    port: String,
+}
+
+impl SimDevice {
+    fn start(scenario: &str) -> Self {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_seampilot"))
+            .args(["sim-device", "--scenario", scenario, "--max-s", "60"])
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("sim-device starts");
+        let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
+        let mut first = String::new();
+        stdout.read_line(&mut first).expect("first line");
+        let port = first
+            .trim()
+            .strip_prefix("device: ")
+            .unwrap_or_else(|| panic!("first line: {first}"))
+            .to_owned();
+        // The rest (the analyzer's port, the counters at the end) is not
+        // needed; keep reading so the child never blocks on a full pipe.
+        std::thread::spawn(move || {
+            let mut sink = String::new();
+            while stdout.read_line(&mut sink).is_ok_and(|n| n > 0) {
+                sink.clear();
+            }
+        });
+        Self { child, port }
+    }
+}
+
+impl Drop for SimDevice {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn seampilot(args: &[&str]) -> (bool, Value, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_seampilot"))
+        .args(args)
+        .output()
+        .expect("seampilot runs");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let v = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
+    (out.status.success(), v, stderr)
+}
+
+fn run_ok(args: &[&str]) -> Value {
+    let (ok, v, err) = seampilot(args);
+    assert!(ok, "seampilot {}: {err}", args.join(" "));
+    v
+}
+
+fn num(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} is not a number in {v}"))
+}
+
+fn three(v: &Value, key: &str) -> [f64; 3] {
+    let a = v[key].as_array().unwrap_or_else(|| panic!("{key} in {v}"));
+    [0, 1, 2].map(|i| a[i].as_f64().expect("number"))
+}
+
+#[test]
+fn sensor_tcp_calibration_over_sim_device_equals_the_in_process_run() {
+    let dev = SimDevice::start("paper");
+    let serial = run_ok(&[
+        "calibrate-tcp",
+        "--port",
+        &dev.port,
+        "--scenario",
+        "paper",
+        "--json",
+    ]);
+    drop(dev);
+    let local = run_ok(&["calibrate-tcp", "--scenario", "paper", "--json"]);
+    // The hardware cell has no truth; the simulator's run does.
+    assert!(serial["true_tool"].is_null() && serial["error_um"].is_null());
+    let truth = three(&local, "true_tool");
+    let (a, b) = (
+        three(&serial, "calibrated_tool"),
+        three(&local, "calibrated_tool"),
+    );
+    let sigma = three(&serial, "predicted_sigma_um");
+    let mut diff_um = [0.0; 3];
+    for i in 0..3 {
+        diff_um[i] = (a[i] - b[i]) * 1000.0;
+        // Against the truth: the calibration's own 1σ (≈ 22–27 µm), 4σ.
+        let err_um = (a[i] - truth[i]) * 1000.0;
+        assert!(
+            err_um.abs() < 4.0 * sigma[i],
+            "axis {i}: {err_um} µm, σ {sigma:?}"
+        );
+        // Against the in-process run: if the two were independent, their
+        // difference would have σ·√2; they share the robot's errors, so it
+        // is smaller still. 3·√2·σ bounds it either way.
+        assert!(
+            diff_um[i].abs() < 3.0 * std::f64::consts::SQRT_2 * sigma[i],
+            "axis {i}: {} µm apart, σ {sigma:?}",
+            diff_um[i]
+        );
+    }
+    eprintln!("calibrated tool, pty − in-process: {diff_um:?} µm (σ {sigma:?})");
+    // The same plan: the same poses, moves and readings on both sides.
+    for k in ["moves", "readings"] {
+        assert_eq!(serial[k], local[k], "{k}");
+    }
+    assert_eq!(serial["verification"]["pass"], true, "{serial}");
+    assert_eq!(local["verification"]["pass"], true);
+}
+
+/// Distance (mm) from `p` across the polyline through `path` (positions),
+/// its first and last segments extended: the two paths end at slightly
+/// different arc lengths (the length limit falls between stops), and an end
+/// point beyond the other path's end is not an error across the seam.
+fn to_polyline(p: [f64; 3], path: &[[f64; 3]]) -> f64 {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let last = path.len().saturating_sub(2);
+    path.windows(2)
+        .enumerate()
+        .map(|(i, w)| {
+            let (a, b) = (w[0], w[1]);
+            let ab = sub(b, a);
+            let lo = if i == 0 { f64::NEG_INFINITY } else { 0.0 };
+            let hi = if i == last { f64::INFINITY } else { 1.0 };
+            let t = (dot(sub(p, a), ab) / dot(ab, ab).max(1e-12)).clamp(lo, hi);
+            let q = [a[0] + t * ab[0], a[1] + t * ab[1], a[2] + t * ab[2]];
+            dot(sub(p, q), sub(p, q)).sqrt()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn positions(v: &Value) -> Vec<[f64; 3]> {
+    v["locations"]
+        .as_array()
+        .expect("locations")
+        .iter()
+        .map(|l| {
+            let l = l.as_array().expect("six numbers");
+            [0, 1, 2].map(|i| l[i].as_f64().expect("number"))
+        })
+        .collect()
+}
+
+#[test]
+fn teach_and_replay_over_sim_device_equal_the_in_process_run() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("paper.path.json");
+    let out_s = out.to_str().expect("utf-8");
+    let teach = ["teach", "--scenario", "paper", "--max-length-mm", "60"];
+    let dev = SimDevice::start("paper");
+    // Simulator-only options are refused over the line, naming the option.
+    let (ok, _, err) =
+        seampilot(&[&teach[..], &["--port", &dev.port, "--sensor-tool", "true"]].concat());
+    assert!(
+        !ok && err.contains("--sensor-tool true") && err.contains("simulator"),
+        "{err}"
+    );
+    let (ok, _, err) =
+        seampilot(&[&teach[..], &["--port", &dev.port, "--real-time", "2"]].concat());
+    assert!(!ok && err.contains("--real-time"), "{err}");
+    let (ok, _, err) = seampilot(&[&teach[..], &["--port", &dev.port, "--compare"]].concat());
+    assert!(!ok && err.contains("--compare"), "{err}");
+    // Those were refused before the line was opened: the device is as fresh
+    // as the in-process simulator (same seed, robot at its start).
+    let serial = run_ok(&[&teach[..], &["--port", &dev.port, "--out", out_s, "--json"]].concat());
+    let replayed = run_ok(&[
+        "replay",
+        "--port",
+        &dev.port,
+        "--scenario",
+        "paper",
+        "--path",
+        out_s,
+        "--json",
+    ]);
+    drop(dev);
+    let local = run_ok(&[&teach[..], &["--json"]].concat());
+    for v in [&serial, &local] {
+        assert_eq!(v["ended"], "length_limit", "{v}");
+    }
+    assert!(serial["accuracy"].is_null(), "no truth over the line");
+    // Both taught 60 mm of the same seam in about the same number of stops.
+    assert!((num(&serial, "length_mm") - num(&local, "length_mm")).abs() < 1.0);
+    let (ns, nl) = (num(&serial, "stops"), num(&local, "stops"));
+    assert!((ns - nl).abs() <= 0.05 * nl, "{ns} vs {nl} stops");
+    // The paths lie on each other within the teaching noise: each is within
+    // ≈ 27 µm RMS, 67 µm at most, of the true seam (monte-carlo --procedure
+    // teach --scenario paper --runs 8, the true tool). Two independent
+    // teaches then differ by √2 as much: 38 µm RMS, 95 µm at most; the
+    // bounds are twice that.
+    let (ps, pl) = (positions(&serial), positions(&local));
+    let d_um: Vec<f64> = ps.iter().map(|&p| 1000.0 * to_polyline(p, &pl)).collect();
+    let rms = (d_um.iter().map(|d| d * d).sum::<f64>() / d_um.len() as f64).sqrt();
+    let max = d_um.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "taught path over the pty to the in-process one: RMS {rms:.1} µm, max {max:.1} µm ({} locations)",
+        ps.len()
+    );
+    assert!(rms < 76.0 && max < 190.0, "RMS {rms} µm, max {max} µm");
+    // The replay over the line visits every location and finds the seam
+    // where the path says: the sensor reads ys, zs ≈ 0 (a wrong path fails
+    // this, tests/teach_cli.rs).
+    let readings = replayed["readings"].as_array().expect("readings");
+    assert_eq!(readings.len(), ps.len());
+    assert!(readings.iter().all(|r| r["valid"] == true));
+    assert_eq!(replayed["pass"], true, "{replayed}");
+}
+
+#[test]
+fn a_port_that_does_not_exist_is_named() {
+    let port = "/dev/seampilot-no-such-port";
+    for args in [
+        &["calibrate-tcp", "--port", port][..],
+        &["teach", "--port", port],
+        &["sense", "--port", port, "--at", "trans(650,0,-600,0,180,0)"],
+    ] {
+        let (ok, _, err) = seampilot(args);
+        assert!(
+            !ok && err.contains(port) && err.contains("cannot open"),
+            "{args:?}: {err}"
+        );
+    }
+}
