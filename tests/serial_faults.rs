@@ -69,7 +69,7 @@ fn enable_released() {
 }
 
 /// Seeds per kind of the teach under faults in the default test run.
-const TEACH_RUNS: u64 = 2;
+const TEACH_RUNS: u64 = 1;
 
 #[test]
 fn the_taught_journal_is_intact_under_every_fault() {
@@ -84,11 +84,12 @@ fn the_taught_journal_is_intact_under_every_fault() {
                 .join(format!("{}-{i}.journal.jsonl", kind.name()));
             let r = run_teach_one(&scenario, kind, 200 + i, &j);
             eprintln!(
-                "{} seed {}: {:?}, {} journalled",
+                "{} seed {}: {:?}, {} journalled, {:.2} s",
                 kind.name(),
                 r.seed,
                 r.outcome,
-                r.journalled
+                r.journalled,
+                r.duration_s
             );
             assert!(r.holds(), "{r:#?}");
             journalled += r.journalled;

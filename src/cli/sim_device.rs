@@ -49,6 +49,10 @@ pub struct SimDeviceArgs {
     /// With `--campaign`: print every run as JSON instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// With `--campaign`: teach a seam in every run (its journal judged)
+    /// instead of the short stand-in procedure.
+    #[arg(long, requires = "campaign")]
+    pub teach: bool,
 }
 
 /// Run `seampilot sim-device`.
@@ -58,6 +62,9 @@ pub fn run(args: &SimDeviceArgs) -> anyhow::Result<()> {
         scenario.seed = s;
     }
     if let Some(runs) = args.campaign {
+        if args.teach {
+            return run_teach_campaign(&scenario, runs, args.campaign_seed, args.json);
+        }
         return run_campaign(&scenario, runs, args.campaign_seed, args.json);
     }
     let faults = Faults::parse(&args.faults, scenario.seed)?;
@@ -131,6 +138,73 @@ fn run_campaign(
             s.journal_intact,
             errors.join(", ")
         );
+    }
+    anyhow::ensure!(ok, "some runs broke a rule (see the table)");
+    Ok(())
+}
+
+fn run_teach_campaign(
+    scenario: &crate::sim::Scenario,
+    runs: usize,
+    seed0: u64,
+    json: bool,
+) -> anyhow::Result<()> {
+    use crate::sim::device::campaign::{FaultKind, RunOutcome, run_teach_one};
+    let dir = std::env::temp_dir().join(format!("seampilot-teach-campaign-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| {
+        format!(
+            "cannot make a directory for the journals: {}",
+            dir.display()
+        )
+    })?;
+    let mut all = Vec::new();
+    if !json {
+        println!(
+            "| fault | runs | recovered | clear error | unclear | robot stopped | executed twice | journal intact | locations journalled | errors |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|---|");
+    }
+    let mut ok = true;
+    for kind in FaultKind::ALL {
+        let mut rows = Vec::new();
+        for i in 0..runs as u64 {
+            let j = dir.join(format!("{}-{i}.journal.jsonl", kind.name()));
+            rows.push(run_teach_one(scenario, kind, seed0 + i, &j));
+            let _ = std::fs::remove_file(&j);
+        }
+        ok &= rows
+            .iter()
+            .all(crate::sim::device::campaign::TeachRun::holds);
+        if !json {
+            let count = |f: &dyn Fn(&crate::sim::device::campaign::TeachRun) -> bool| {
+                rows.iter().filter(|r| f(r)).count()
+            };
+            let mut errors = std::collections::BTreeMap::<String, usize>::new();
+            for r in &rows {
+                if let RunOutcome::ClearError { category, .. } = &r.outcome {
+                    *errors.entry(category.clone()).or_default() += 1;
+                }
+            }
+            let errors: Vec<String> = errors.iter().map(|(k, v)| format!("{k} {v}")).collect();
+            println!(
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                kind.name(),
+                rows.len(),
+                count(&|r| r.outcome == RunOutcome::Recovered),
+                count(&|r| matches!(r.outcome, RunOutcome::ClearError { .. })),
+                count(&|r| matches!(r.outcome, RunOutcome::UnclearError { .. })),
+                count(&|r| r.robot_stopped),
+                count(&|r| r.max_executions > 1),
+                count(&|r| r.journal_problem.is_none()),
+                rows.iter().map(|r| r.journalled).sum::<usize>(),
+                errors.join(", ")
+            );
+        }
+        all.extend(rows);
+    }
+    let _ = std::fs::remove_dir(&dir);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&all)?);
     }
     anyhow::ensure!(ok, "some runs broke a rule (see the table)");
     Ok(())

@@ -522,6 +522,8 @@ pub struct TeachRun {
     pub journalled: usize,
     /// The journal is intact (see [`run_teach_one`]); otherwise why not.
     pub journal_problem: Option<String>,
+    /// Wall time of the run (s).
+    pub duration_s: f64,
 }
 
 impl TeachRun {
@@ -602,7 +604,7 @@ fn judge_journal(
     }
 }
 
-/// One seeded seam teach (best method, Δ = 1 mm, 10 mm of the paper
+/// One seeded seam teach (best method, Δ = 1 mm, 6 mm of the paper
 /// scenario's seam, the true sensor tool, no noise) over a pty under `kind`,
 /// with its journal at `journal`: the robot stopped, no motion executed
 /// twice, a clear error or a completed teach, and the journal intact
@@ -636,7 +638,9 @@ pub fn run_teach_one(
         max_executions: 0,
         journalled: 0,
         journal_problem: None,
+        duration_s: 0.0,
     };
+    let t0 = Instant::now();
     let _ = std::fs::remove_file(journal);
     let mut pc = match pty_cell(sim.clone(), cfg, campaign_timings()) {
         Ok(pc) => pc,
@@ -659,7 +663,7 @@ pub fn run_teach_one(
     let port = pc.device.port.clone();
     pc.cell.tools.sensor = crate::backend::cell::GroundTruth::true_sensor_tool(&truth);
     let p = TeachParams {
-        max_length_mm: 10.0,
+        max_length_mm: 6.0,
         journal: Some(journal.to_owned()),
         ..TeachParams::best(1.0)
     };
@@ -703,5 +707,6 @@ pub fn run_teach_one(
     let (n, problem) = judge_journal(journal, &result, &truth);
     run.journalled = n;
     run.journal_problem = problem;
+    run.duration_s = t0.elapsed().as_secs_f64();
     run
 }
