@@ -116,18 +116,29 @@ fn opens_connected_and_reconnects_through_the_connection_panel() {
         seampilot::app::prefs::ScenarioRef::Shipped("helix.toml".into())
     );
 
-    // A serial port: a clear error in this build, and the simulator stays connected.
+    // A serial port that does not exist: the backend closes the simulator,
+    // tries the port, and says why it failed, naming the port.
     type_into(&mut h, "Port", "/dev/ttyUSB7");
     click(&mut h, "Connect to controller");
+    run_until(
+        &mut h,
+        Duration::from_secs(5),
+        "the serial connect to fail",
+        |a| matches!(a.live().link, Link::Disconnected { reason: Some(_) }),
+    );
     let e = h
         .state()
         .live()
         .connect_error
         .clone()
         .expect("an error is shown");
-    assert!(e.contains("/dev/ttyUSB7 at 115200 baud"), "{e}");
+    assert!(
+        e.contains("/dev/ttyUSB7 at 115200 baud") && e.contains("cannot open"),
+        "{e}"
+    );
+    h.step();
     h.get_by_label("Could not connect");
-    assert!(h.state().live().connection().is_some());
+    assert!(h.state().live().connection().is_none());
 }
 
 #[test]
