@@ -116,7 +116,7 @@ fn sensor_tcp_calibration_over_sim_device_equals_the_in_process_run() {
         );
         // Against the in-process run: if the two were independent, their
         // difference would have σ·√2; they share the robot's errors, so it
-        // is smaller still. 3·√2·σ bounds it either way.
+        // is smaller still (seen: up to 21 µm). 3·√2·σ bounds it either way.
         assert!(
             diff_um[i].abs() < 3.0 * std::f64::consts::SQRT_2 * sigma[i],
             "axis {i}: {} µm apart, σ {sigma:?}",
@@ -124,9 +124,11 @@ fn sensor_tcp_calibration_over_sim_device_equals_the_in_process_run() {
         );
     }
     eprintln!("calibrated tool, pty − in-process: {diff_um:?} µm (σ {sigma:?})");
-    // The same plan: the same poses, moves and readings on both sides.
+    // About the same plan on both sides (usually the very same: a pose that
+    // just touches the plates may be in or out after a different centering).
     for k in ["moves", "readings"] {
-        assert_eq!(serial[k], local[k], "{k}");
+        let (a, b) = (num(&serial, k), num(&local, k));
+        assert!((a - b).abs() <= 0.1 * b, "{k}: {a} vs {b}");
     }
     assert_eq!(serial["verification"]["pass"], true, "{serial}");
     assert_eq!(local["verification"]["pass"], true);
@@ -210,9 +212,10 @@ fn teach_and_replay_over_sim_device_equal_the_in_process_run() {
     assert!((ns - nl).abs() <= 0.05 * nl, "{ns} vs {nl} stops");
     // The paths lie on each other within the teaching noise: each is within
     // ≈ 27 µm RMS, 67 µm at most, of the true seam (monte-carlo --procedure
-    // teach --scenario paper --runs 8, the true tool). Two independent
+    // teach --scenario paper --runs 8, the true tool; here both use the
+    // assumed tool, whose offset is the same on both sides). Two independent
     // teaches then differ by √2 as much: 38 µm RMS, 95 µm at most; the
-    // bounds are twice that.
+    // bounds are twice that. (Seen: RMS 5–26 µm, max 23–97 µm.)
     let (ps, pl) = (positions(&serial), positions(&local));
     let d_um: Vec<f64> = ps.iter().map(|&p| 1000.0 * to_polyline(p, &pl)).collect();
     let rms = (d_um.iter().map(|d| d * d).sum::<f64>() / d_um.len() as f64).sqrt();
