@@ -209,3 +209,53 @@ fn a_port_that_cannot_be_opened_is_named_in_the_reason() {
         |e| matches!(e, Event::Error(m) if m.contains("no cell")),
     );
 }
+
+#[test]
+fn disconnect_during_a_teach_ends_it_stops_the_robot_and_closes_the_line() {
+    use seampilot::backend::ProcedureEvent;
+    use seampilot::backend::thread::ProcedureRequest;
+    let sim = SimCell::new(paper_without_noise(), TimeMode::Real { speed: 5.0 });
+    let (b, device) = connect(&sim);
+    let start = serial_config(&device.port, &sim.scenario())
+        .layout
+        .teach_start
+        .expect("the scenario has a teach start");
+    b.send(Command::MoveTo {
+        target: start,
+        speed_mm_s: 100.0,
+        kind: MotionKind::Joint,
+    })
+    .expect("send");
+    settled_state(&b);
+    b.send(Command::Start(ProcedureRequest::Teach(Box::default())))
+        .expect("send");
+    // Confirmed as the operator would; some locations taught, then the
+    // operator disconnects.
+    let mut taught = 0;
+    wait_for(&b, Duration::from_secs(20), |e| {
+        match e {
+            Event::AwaitingConfirmation(_) => b.send(Command::Confirm(true)).expect("send"),
+            Event::Procedure(ProcedureEvent::Taught { .. }) => taught += 1,
+            Event::Finished { result, .. } => panic!("the teach ended: {result:?}"),
+            _ => {}
+        }
+        taught >= 3
+    });
+    let stops = device.counters().stops;
+    b.send(Command::Disconnect).expect("send");
+    let mut finished = false;
+    wait_for(&b, Duration::from_secs(10), |e| {
+        finished |= matches!(e, Event::Finished { .. });
+        matches!(e, Event::Disconnected { reason: None })
+    });
+    assert!(finished, "the teach ended before the line closed");
+    let c = device.counters();
+    assert!(c.stops > stops, "STOP before closing: {c:?}");
+    assert_eq!(
+        c.motions_started,
+        c.motions_done + c.motions_failed,
+        "{c:?}"
+    );
+    assert!(!sim.world().status.moving);
+    assert!(c.max_executions_per_motion <= 1);
+}

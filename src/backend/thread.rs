@@ -656,11 +656,17 @@ impl Worker {
                     stop: &self.stop,
                     done: &self.done,
                     exit: false,
+                    disconnect: false,
                 };
                 if let Err(e) = Self::cell_command(cell, &mut self.tool_kind, other, &mut ctx) {
                     self.out.send(Event::Error(e));
                 }
-                let exit = ctx.exit;
+                let (exit, disconnect) = (ctx.exit, ctx.disconnect);
+                if disconnect {
+                    // Asked for during the procedure, which has ended (and
+                    // halted the cell); now close it, the robot stopped first.
+                    return self.command(Command::Disconnect);
+                }
                 self.send_state();
                 if exit {
                     return Flow::Exit;
@@ -843,6 +849,8 @@ struct ProcCtx<'a> {
     /// Commands finished with (those a procedure consumes count too).
     done: &'a AtomicU64,
     exit: bool,
+    /// A disconnect arrived during the procedure: close the cell after it.
+    disconnect: bool,
 }
 
 /// What one look at the command queue found.
@@ -873,7 +881,11 @@ impl ProcCtx<'_> {
         };
         self.done.fetch_add(1, Ordering::SeqCst);
         match cmd {
-            Command::Abort | Command::Disconnect => Err(ProcedureError::Aborted),
+            Command::Abort => Err(ProcedureError::Aborted),
+            Command::Disconnect => {
+                self.disconnect = true;
+                Err(ProcedureError::Aborted)
+            }
             Command::Shutdown => {
                 self.exit = true;
                 Err(ProcedureError::Aborted)
