@@ -248,4 +248,7 @@ fn a_port_that_does_not_exist_is_named() {
             "{args:?}: {err}"
         );
     }
+    // The focus needs the analyzer's line: refused before anything opens.
+    let (ok, _, err) = seampilot(&["calibrate-focus", "--port", port]);
+    assert!(!ok && err.contains("--analyzer-port"), "{err}");
 }

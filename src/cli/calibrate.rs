@@ -532,6 +532,11 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
     if let Some(w) = a.power_w {
         p.power_w = w;
     }
+    if a.cell.port.is_some() && a.cell.analyzer_port.is_none() {
+        anyhow::bail!(
+            "calibrate-focus measures the beam on the analyzer's own line: give --analyzer-port DEVICE with --port"
+        );
+    }
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
     if !a.skip_sensor {
         // The sensor first, accepted as an operator would accept it: the
