@@ -25,6 +25,7 @@ use super::focus::{FocusParams, FocusReport, calibrate_focus};
 use super::procedure::{
     ConfirmRequest, ProcedureContext, ProcedureError, ProcedureEvent, run_safely,
 };
+use super::serial::{SerialConfig, open_serial_cell};
 use super::tcp::{TcpParams, TcpReport, calibrate_tcp};
 use super::teach::{ReplayParams, ReplayReport, TeachParams, TeachReport, replay, teach};
 use crate::geometry::Location;
@@ -50,6 +51,10 @@ pub enum CellConfig {
         /// Virtual (instant) or real time.
         time: TimeMode,
     },
+    /// The real cell over serial lines (or `seampilot sim-device`): the
+    /// controller's port and baud rate, the beam analyzer's if it has its
+    /// own line, and the cell's description (model, limits, tools, layout).
+    Serial(Box<SerialConfig>),
 }
 
 /// The frame a jog moves in.
@@ -578,6 +583,31 @@ impl Worker {
         self.send_state();
     }
 
+    /// Open the serial cell on the handle's stop signal (so STOP reaches the
+    /// line at once, as the devices watch it), or report why not, naming
+    /// the port.
+    fn connect_serial(&mut self, cfg: &SerialConfig) {
+        let what = match &cfg.analyzer_port {
+            Some(a) => format!(
+                "{} at {} baud (beam analyzer on {a} at {} baud)",
+                cfg.port, cfg.baud, cfg.analyzer_baud
+            ),
+            None => format!("{} at {} baud", cfg.port, cfg.baud),
+        };
+        match open_serial_cell(cfg, self.stop.clone()) {
+            Ok(cell) => {
+                self.out.log(
+                    Level::Info,
+                    format!("connected to the controller on {what}"),
+                );
+                self.attach(cell, None);
+            }
+            Err(e) => self.out.send(Event::Disconnected {
+                reason: Some(format!("cannot connect to the controller on {what}: {e}")),
+            }),
+        }
+    }
+
     fn command(&mut self, cmd: Command) -> Flow {
         match cmd {
             Command::Shutdown => return Flow::Exit,
@@ -595,11 +625,18 @@ impl Worker {
                         );
                         self.attach(sim.cell(), Some(sc));
                     }
+                    CellConfig::Serial(cfg) => self.connect_serial(&cfg),
                 }
             }
             Command::Disconnect => {
                 if let Some(mut cell) = self.cell.take() {
-                    let _ = cell.halt();
+                    // The robot stops (and the laser goes off) before the
+                    // line closes: dropping the cell closes a serial line.
+                    if let Err(e) = cell.halt() {
+                        self.out
+                            .log(Level::Warning, format!("halting before disconnecting: {e}"));
+                    }
+                    drop(cell);
                     self.out.send(Event::Disconnected { reason: None });
                 }
             }
@@ -619,11 +656,17 @@ impl Worker {
                     stop: &self.stop,
                     done: &self.done,
                     exit: false,
+                    disconnect: false,
                 };
                 if let Err(e) = Self::cell_command(cell, &mut self.tool_kind, other, &mut ctx) {
                     self.out.send(Event::Error(e));
                 }
-                let exit = ctx.exit;
+                let (exit, disconnect) = (ctx.exit, ctx.disconnect);
+                if disconnect {
+                    // Asked for during the procedure, which has ended (and
+                    // halted the cell); now close it, the robot stopped first.
+                    return self.command(Command::Disconnect);
+                }
                 self.send_state();
                 if exit {
                     return Flow::Exit;
@@ -806,6 +849,8 @@ struct ProcCtx<'a> {
     /// Commands finished with (those a procedure consumes count too).
     done: &'a AtomicU64,
     exit: bool,
+    /// A disconnect arrived during the procedure: close the cell after it.
+    disconnect: bool,
 }
 
 /// What one look at the command queue found.
@@ -836,7 +881,11 @@ impl ProcCtx<'_> {
         };
         self.done.fetch_add(1, Ordering::SeqCst);
         match cmd {
-            Command::Abort | Command::Disconnect => Err(ProcedureError::Aborted),
+            Command::Abort => Err(ProcedureError::Aborted),
+            Command::Disconnect => {
+                self.disconnect = true;
+                Err(ProcedureError::Aborted)
+            }
             Command::Shutdown => {
                 self.exit = true;
                 Err(ProcedureError::Aborted)
