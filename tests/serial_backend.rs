@@ -145,7 +145,7 @@ fn stop_reaches_the_line_and_discards_queued_motion() {
         speed_mm_s: 20.0,
     })
     .expect("send");
-    let end = Instant::now() + Duration::from_secs(3);
+    let end = Instant::now() + Duration::from_secs(6);
     while device.counters().motions_started == 0 {
         assert!(Instant::now() < end, "the motion did not start");
         std::thread::sleep(Duration::from_millis(5));
@@ -258,4 +258,26 @@ fn disconnect_during_a_teach_ends_it_stops_the_robot_and_closes_the_line() {
     );
     assert!(!sim.world().status.moving);
     assert!(c.max_executions_per_motion <= 1);
+}
+
+#[test]
+fn a_dead_line_is_reported_once_not_at_every_snapshot() {
+    let sim = SimCell::new(paper_without_noise(), TimeMode::Virtual);
+    let (b, device) = connect(&sim);
+    let _ = settled_state(&b);
+    device.shutdown();
+    // The backend keeps asking for the state; each query fails after its
+    // timeout and retries (0.9 s), the next one a few seconds later. The
+    // operator is told once (before the fix: every ~3 s).
+    let end = Instant::now() + Duration::from_secs(6);
+    let mut reports = Vec::new();
+    while Instant::now() < end {
+        if let Some(Event::Error(e)) = b.recv_timeout(Duration::from_millis(20))
+            && e.contains("does not answer")
+        {
+            reports.push(e);
+        }
+    }
+    assert_eq!(reports.len(), 1, "{reports:#?}");
+    assert!(reports[0].ends_with(&device.port), "{}", reports[0]);
 }

@@ -348,6 +348,7 @@ impl Backend {
             streaming: true,
             last_state: Instant::now(),
             last_sample: Instant::now(),
+            state_error: None,
         };
         let thread = std::thread::Builder::new()
             .name("seampilot-backend".into())
@@ -497,6 +498,9 @@ struct Worker {
     streaming: bool,
     last_state: Instant,
     last_sample: Instant,
+    /// The last state-query failure reported, so a dead line is reported
+    /// once (and its recovery), not at every snapshot period.
+    state_error: Option<String>,
 }
 
 /// How the main loop should go on after a command.
@@ -768,6 +772,12 @@ impl Worker {
         };
         match cell.robot.state() {
             Ok(robot) => {
+                if self.state_error.take().is_some() {
+                    self.out.send(Event::Log {
+                        level: Level::Info,
+                        message: "the robot answers again".into(),
+                    });
+                }
                 let snap = Snapshot {
                     robot,
                     tool_kind: self.tool_kind,
@@ -780,7 +790,10 @@ impl Worker {
             }
             Err(e) => {
                 let reason = format!("the robot does not answer: {e}");
-                self.out.send(Event::Error(reason.clone()));
+                if self.state_error.as_deref() != Some(reason.as_str()) {
+                    self.out.send(Event::Error(reason.clone()));
+                    self.state_error = Some(reason);
+                }
                 if e.is_cell_fault() {
                     let _ = cell.halt();
                 }
