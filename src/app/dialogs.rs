@@ -85,6 +85,12 @@ impl Dialogs {
         }
     }
 
+    /// Answer a dialog for `purpose` as if the operator had chosen `path`
+    /// (tests and scripted renders: no dialog opens).
+    pub fn answer(&mut self, purpose: &'static str, path: PathBuf) {
+        self.chosen = Some((purpose, path));
+    }
+
     /// The path chosen for `purpose`, once.
     pub fn take(&mut self, purpose: &'static str) -> Option<PathBuf> {
         if self.chosen.as_ref().is_some_and(|(p, _)| *p == purpose) {

@@ -214,6 +214,8 @@ pub struct LiveState {
     pub time: TimeSource,
     /// The next `Stopped` event ends a hold-to-jog, not an operator's STOP.
     pub expect_jog_release: bool,
+    /// Procedures started since the application began (tells one run from the next).
+    pub runs: u64,
 }
 
 impl LiveState {
@@ -232,6 +234,7 @@ impl LiveState {
             unread_errors: 0,
             time,
             expect_jog_release: false,
+            runs: 0,
         }
     }
 
@@ -351,6 +354,7 @@ impl LiveState {
             Event::State(s) => self.snapshot = Some(s),
             Event::Sensor(r) => self.sensor.push(r),
             Event::Started { name } => {
+                self.runs += 1;
                 self.log(Level::Info, Source::Procedure, format!("{name}: started"));
                 self.procedure = Some(ProcedureRun {
                     name,

@@ -167,6 +167,22 @@ impl SeamPilotApp {
         &mut self.live
     }
 
+    /// The panels' state (tests, screenshots).
+    #[must_use]
+    pub fn panels(&self) -> &Panels {
+        &self.panels
+    }
+
+    /// The panels' state, to change (screenshots).
+    pub fn panels_mut(&mut self) -> &mut Panels {
+        &mut self.panels
+    }
+
+    /// The file dialogs, to answer one without opening it (tests).
+    pub fn dialogs_mut(&mut self) -> &mut Dialogs {
+        &mut self.dialogs
+    }
+
     /// The backend handle (tests).
     #[must_use]
     pub fn backend(&self) -> &Backend {

@@ -9,6 +9,8 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use super::theme::ThemeChoice;
+use crate::backend::cell::ToolKind;
+use crate::backend::teach::TeachMethod;
 use crate::backend::thread::JogFrame;
 use crate::panels::Panel;
 
@@ -77,6 +79,15 @@ pub struct Preferences {
     pub jog_continuous: bool,
     /// Speed override for jogs and moves (mm/s), capped at the guard's limit.
     pub speed_mm_s: f64,
+    /// Teach panel: the method.
+    pub teach_method: TeachMethod,
+    /// Teach panel: the step Δ (mm).
+    pub teach_step_mm: f64,
+    /// Where taught paths (and the journals of running teaches) are saved;
+    /// `None`: `seampilot-paths` in the working directory.
+    pub paths_dir: Option<PathBuf>,
+    /// Replay panel: the tool whose TCP visits the locations.
+    pub replay_tool: ToolKind,
 }
 
 impl Default for Preferences {
@@ -94,11 +105,23 @@ impl Default for Preferences {
             jog_step: 2,
             jog_continuous: false,
             speed_mm_s: 50.0,
+            teach_method: TeachMethod::Best,
+            teach_step_mm: 1.0,
+            paths_dir: None,
+            replay_tool: ToolKind::Sensor,
         }
     }
 }
 
 impl Preferences {
+    /// The folder for taught paths and teach journals.
+    #[must_use]
+    pub fn paths_folder(&self) -> PathBuf {
+        self.paths_dir
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("seampilot-paths"))
+    }
+
     /// Load from eframe storage; defaults when absent or unreadable.
     #[must_use]
     pub fn load(storage: Option<&dyn eframe::Storage>) -> Self {

@@ -237,11 +237,176 @@ pub fn render_all(out: &Path) -> Result<Vec<PathBuf>, ScreenshotError> {
         Ok::<(), ScreenshotError>(())
     };
     for panel in Panel::ALL {
+        if matches!(panel, Panel::Teach | Panel::Replay) {
+            // Rendered after a real teach and replay, below.
+            continue;
+        }
         h.state_mut().prefs_mut().panel = panel;
         shoot(&mut h, panel.slug())?;
     }
     h.state_mut().prefs_mut().panel = Panel::Pendant;
     h.state_mut().prefs_mut().theme = ThemeChoice::Dark;
     shoot(&mut h, "pendant-dark")?;
+    h.state_mut().prefs_mut().theme = ThemeChoice::Light;
+    teach_and_replay(&mut h, out, &mut shoot)?;
     Ok(files)
+}
+
+/// Run a procedure the app started to its end, answering its confirmations
+/// as the operator would.
+fn run_to_end(
+    h: &mut Harness<'static, SeamPilotApp>,
+    what: &str,
+    runs: u64,
+    confirm_label: Option<&str>,
+) -> Result<(), ScreenshotError> {
+    let end = Instant::now() + Duration::from_mins(3);
+    loop {
+        h.step();
+        let live = h.state().live();
+        let p = live.procedure.as_ref();
+        if p.is_some_and(|p| p.awaiting.is_some()) {
+            h.run_steps(2);
+            match confirm_label {
+                Some(label) => h.get_by_label(label).click(),
+                None => h.state_mut().dispatch(Action::Send(Command::Confirm(true))),
+            }
+            h.run_steps(2);
+        } else if live.runs > runs && p.is_some_and(|p| !p.running && p.result.is_some()) {
+            return settle(h, Duration::from_secs(20), what, |_| true);
+        }
+        if Instant::now() > end {
+            let live = h.state().live();
+            let state = live.procedure.as_ref().map(|p| {
+                format!(
+                    "{}: running {}, step {:?}, waiting {:?}, {} events",
+                    p.name,
+                    p.running,
+                    p.step,
+                    p.awaiting.as_ref().map(|a| a.kind),
+                    p.events.len()
+                )
+            });
+            return Err(ScreenshotError::NotSettled(format!("{what} ({state:?})")));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// The sine plate (paper noise, seeded): a sensor TCP calibration accepted,
+/// a teach through the teach panel, a replay through the replay panel; the
+/// teach panel, its large 3-D view and the replay panel rendered.
+fn teach_and_replay(
+    h: &mut Harness<'static, SeamPilotApp>,
+    out: &Path,
+    shoot: &mut impl FnMut(&mut Harness<'static, SeamPilotApp>, &str) -> Result<(), ScreenshotError>,
+) -> Result<(), ScreenshotError> {
+    use crate::app::actions::ConnectRequest;
+    use crate::app::prefs::ScenarioRef;
+    use crate::backend::tcp::TcpParams;
+    use crate::backend::thread::{ProcedureOutcome, ProcedureRequest};
+    use crate::panels::{replay, teach};
+    let paths = out.join(".paths");
+    let _ = std::fs::remove_dir_all(&paths);
+    {
+        let app = h.state_mut();
+        app.prefs_mut().paths_dir = Some(paths.clone());
+        app.prefs_mut().show_guide = true;
+        app.dispatch(Action::Connect(ConnectRequest::Simulator(
+            ScenarioRef::Shipped("sine.toml".into()),
+        )));
+    }
+    settle(
+        h,
+        Duration::from_secs(20),
+        "connecting to the sine plate",
+        |a| a.live().scenario().is_some_and(|s| s.name == "sine") && a.live().snapshot.is_some(),
+    )?;
+    // Calibrate the sensor TCP (the best method) and accept it, as the
+    // workflow says before teaching.
+    let start = h
+        .state()
+        .live()
+        .connection()
+        .and_then(|c| c.layout.calibration_start)
+        .ok_or_else(|| ScreenshotError::NotSettled("no calibration start".into()))?;
+    h.state_mut().dispatch(Action::Send(Command::MoveTo {
+        target: start,
+        speed_mm_s: 100.0,
+        kind: MotionKind::Joint,
+    }));
+    settle(
+        h,
+        Duration::from_secs(20),
+        "over the calibration seam",
+        |_| true,
+    )?;
+    let runs = h.state().live().runs;
+    h.state_mut().dispatch(Action::Send(Command::Start(
+        ProcedureRequest::CalibrateTcp(Box::<TcpParams>::default()),
+    )));
+    run_to_end(h, "the sensor TCP calibration", runs, None)?;
+    let calibrated = match h
+        .state()
+        .live()
+        .procedure
+        .as_ref()
+        .and_then(|p| p.result.as_ref())
+    {
+        Some(Ok(o)) => match o.as_ref() {
+            ProcedureOutcome::Tcp(r) => Location::from_array(r.calibrated_tool),
+            _ => return Err(ScreenshotError::NotSettled("not a TCP report".into())),
+        },
+        Some(Err(e)) => return Err(ScreenshotError::NotSettled(format!("TCP calibration: {e}"))),
+        None => return Err(ScreenshotError::NotSettled("no TCP result".into())),
+    };
+    h.state_mut().dispatch(Action::Send(Command::SetTool {
+        kind: crate::backend::ToolKind::Sensor,
+        tool: calibrated,
+    }));
+    settle(h, Duration::from_secs(20), "the calibrated tool", |_| true)?;
+
+    h.get_by_label(Panel::Teach.title()).click();
+    h.run_steps(2);
+    h.get_by_label(teach::MOVE_TO_START_LABEL).click();
+    h.run_steps(2);
+    h.get_by_label(teach::MOVE_NOW_LABEL).click();
+    h.run_steps(2);
+    settle(h, Duration::from_secs(20), "at the teach start", |_| true)?;
+    let runs = h.state().live().runs;
+    h.get_by_label(teach::START_LABEL).click();
+    h.run_steps(2);
+    run_to_end(h, "the teach", runs, Some(teach::CONFIRM_LABEL))?;
+    if h.state().panels().teach.report().is_none() {
+        return Err(ScreenshotError::NotSettled(format!(
+            "the teach ended without a report: {:?}",
+            h.state().panels().teach.error()
+        )));
+    }
+    shoot(h, "teach")?;
+    h.state_mut().panels_mut().teach.set_big_view(true);
+    shoot(h, "teach-3d")?;
+    h.state_mut().panels_mut().teach.set_big_view(false);
+
+    h.get_by_label(Panel::Replay.title()).click();
+    h.run_steps(2);
+    h.get_by_label(replay::MOVE_TO_PATH_LABEL).click();
+    h.run_steps(2);
+    h.get_by_label(replay::MOVE_NOW_LABEL).click();
+    h.run_steps(2);
+    settle(h, Duration::from_secs(20), "above the path's start", |_| {
+        true
+    })?;
+    let runs = h.state().live().runs;
+    h.get_by_label(replay::RUN_LABEL).click();
+    h.run_steps(2);
+    run_to_end(h, "the replay", runs, Some(replay::CONFIRM_LABEL))?;
+    if h.state().panels().replay.report().is_none() {
+        return Err(ScreenshotError::NotSettled(
+            "the replay ended without a report".into(),
+        ));
+    }
+    shoot(h, "replay")?;
+    let _ = std::fs::remove_dir_all(&paths);
+    Ok(())
 }

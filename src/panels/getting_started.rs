@@ -35,12 +35,12 @@ pub const STEPS: [Step; 5] = [
     Step {
         title: "Teach the seam",
         hint: "The robot follows the seam with the sensor and stores it in 6-D (paper §4)",
-        panel: None,
+        panel: Some(Panel::Teach),
     },
     Step {
         title: "Replay & verify",
         hint: "Run the taught path and check every location against ±ε (Fig. 6b)",
-        panel: None,
+        panel: Some(Panel::Replay),
     },
     Step {
         title: "Export",

@@ -10,8 +10,11 @@ pub mod connection;
 pub mod getting_started;
 pub mod log;
 pub mod nav;
+pub mod path_plots;
 pub mod pendant;
+pub mod replay;
 pub mod status_strip;
+pub mod teach;
 pub mod tools;
 pub mod top_bar;
 
@@ -31,6 +34,10 @@ pub enum Panel {
     /// Jog, move, watch the sensor.
     #[default]
     Pendant,
+    /// Teach the seam (paper §4, Fig. 6a).
+    Teach,
+    /// Replay and verify a taught path (Fig. 6b).
+    Replay,
     /// Tool definitions.
     Tools,
     /// Every event and error.
@@ -39,7 +46,14 @@ pub enum Panel {
 
 impl Panel {
     /// The navigation's order.
-    pub const ALL: [Panel; 4] = [Self::Connection, Self::Pendant, Self::Tools, Self::Log];
+    pub const ALL: [Panel; 6] = [
+        Self::Connection,
+        Self::Pendant,
+        Self::Teach,
+        Self::Replay,
+        Self::Tools,
+        Self::Log,
+    ];
 
     /// The navigation label.
     #[must_use]
@@ -47,6 +61,8 @@ impl Panel {
         match self {
             Self::Connection => "Connection",
             Self::Pendant => "Pendant",
+            Self::Teach => "Teach",
+            Self::Replay => "Replay",
             Self::Tools => "Tools",
             Self::Log => "Log",
         }
@@ -58,6 +74,8 @@ impl Panel {
         match self {
             Self::Connection => "Open the simulator or the real cell",
             Self::Pendant => "Jog the robot, move to a location, watch the sensor",
+            Self::Teach => "Follow the seam with the sensor and store it in 6-D, with live plots",
+            Self::Replay => "Run a taught path and check every location against ±ε",
             Self::Tools => "Sensor and laser tool definitions: view, edit, load, save",
             Self::Log => "Every event and error, filterable, saved on request",
         }
@@ -69,6 +87,8 @@ impl Panel {
         match self {
             Self::Connection => "connection",
             Self::Pendant => "pendant",
+            Self::Teach => "teach",
+            Self::Replay => "replay",
             Self::Tools => "tools",
             Self::Log => "log",
         }
@@ -104,6 +124,10 @@ pub struct Panels {
     pub connection: connection::ConnectionPanel,
     /// The pendant.
     pub pendant: pendant::PendantPanel,
+    /// The teach panel.
+    pub teach: teach::TeachPanel,
+    /// The replay panel.
+    pub replay: replay::ReplayPanel,
     /// The tools panel.
     pub tools: tools::ToolsPanel,
     /// The log panel.
@@ -126,6 +150,8 @@ impl Panels {
         match panel {
             Panel::Connection => self.connection.ui(ui, cx),
             Panel::Pendant => self.pendant.ui(ui, cx),
+            Panel::Teach => self.teach.ui(ui, cx),
+            Panel::Replay => self.replay.ui(ui, cx, &self.teach),
             Panel::Tools => self.tools.ui(ui, cx),
             Panel::Log => self.log.ui(ui, cx),
         }

@@ -1,0 +1,346 @@
+//! The teach and replay panels driven through their widgets (`egui_kittest`,
+//! no rendering) over the simulator backend on the sinusoidal plate: a
+//! noise-free teach whose path lies on the simulator's true seam, saved
+//! without a dialog and replayed to a pass; STOP in the middle of a teach
+//! (real time, sped up) stops the robot and keeps what was taught; a journal
+//! left by an interrupted teach is offered and recovered. No file dialog is
+//! ever opened.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use seampilot::app::actions::{Action, ConnectRequest};
+use seampilot::app::prefs::ScenarioRef;
+use seampilot::app::{AppOptions, SeamPilotApp};
+use seampilot::backend::cell::ToolKind;
+use seampilot::backend::devices::SeamPoint;
+use seampilot::backend::procedure::ProcedureEvent;
+use seampilot::backend::teach::journal::{JournalHeader, JournalWriter};
+use seampilot::backend::teach::{TaughtPoint, TeachEnd, TeachParams};
+use seampilot::backend::thread::Command;
+use seampilot::files::path::PathFile;
+use seampilot::geometry::Location;
+use seampilot::panels::{replay, teach};
+use seampilot::sim::TimeMode;
+
+type App = Harness<'static, SeamPilotApp>;
+
+fn app(options: AppOptions) -> App {
+    Harness::builder()
+        .with_size(egui::vec2(1366.0, 768.0))
+        .build_eframe(move |cc| SeamPilotApp::new(&cc.egui_ctx, None, options))
+}
+
+fn run_until(h: &mut App, timeout: Duration, what: &str, cond: impl Fn(&SeamPilotApp) -> bool) {
+    let end = Instant::now() + timeout;
+    loop {
+        h.step();
+        if cond(h.state()) {
+            return;
+        }
+        assert!(Instant::now() < end, "timed out waiting for: {what}");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn settle(h: &mut App) {
+    run_until(h, Duration::from_secs(20), "the backend to finish", |a| {
+        a.backend().pending_commands() == 0 && a.live().snapshot.is_some()
+    });
+    for _ in 0..3 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn click(h: &mut App, label: &str) {
+    // The side columns scroll on a small screen: bring the widget into view.
+    h.get_by_label(label).scroll_to_me();
+    h.step();
+    h.get_by_label(label).click();
+    h.step();
+    h.step();
+}
+
+/// The shipped sine plate with the given noise preset, as a scenario file.
+fn sine_file(dir: &Path, preset: &str) -> PathBuf {
+    let text = seampilot::sim::scenario::SHIPPED
+        .iter()
+        .find(|(f, _)| *f == "sine.toml")
+        .expect("shipped")
+        .1
+        .replace("preset = \"paper\"", &format!("preset = \"{preset}\""));
+    let path = dir.join(format!("sine-{preset}.toml"));
+    std::fs::write(&path, text).expect("write the scenario");
+    path
+}
+
+/// The app on the sine plate, paths into `paths`, the sensor tool set to the
+/// simulator's truth (as after a perfect TCP calibration), on the teach panel.
+fn sine_app(dir: &Path, preset: &str, time: TimeMode) -> App {
+    let scenario = sine_file(dir, preset);
+    let mut h = app(AppOptions {
+        connect_on_start: false,
+        sensor_stream: false,
+        time,
+        ..AppOptions::headless()
+    });
+    let app = h.state_mut();
+    app.prefs_mut().paths_dir = Some(dir.join("paths"));
+    app.dispatch(Action::Connect(ConnectRequest::Simulator(
+        ScenarioRef::File(scenario),
+    )));
+    run_until(&mut h, Duration::from_secs(10), "connect", |a| {
+        a.live().connection().is_some() && a.live().snapshot.is_some()
+    });
+    let truth = h
+        .state()
+        .live()
+        .scenario()
+        .expect("simulated")
+        .sensor_tool
+        .truth;
+    h.state_mut().dispatch(Action::Send(Command::SetTool {
+        kind: ToolKind::Sensor,
+        tool: truth,
+    }));
+    settle(&mut h);
+    click(&mut h, "Teach");
+    h
+}
+
+fn teach_start(h: &App) -> Location {
+    h.state()
+        .live()
+        .connection()
+        .and_then(|c| c.layout.teach_start)
+        .expect("the sine plate gives a teach start")
+}
+
+fn tcp(h: &App) -> Location {
+    h.state()
+        .live()
+        .snapshot
+        .as_ref()
+        .expect("snapshot")
+        .robot
+        .tcp
+}
+
+/// Move to the teach start through the panel (asks first) and start teaching.
+fn move_and_start(h: &mut App) {
+    click(h, teach::MOVE_TO_START_LABEL);
+    // Nothing moves before the operator confirms the move.
+    settle(h);
+    assert!(tcp(h).distance_mm(&teach_start(h)) > 1.0);
+    click(h, teach::MOVE_NOW_LABEL);
+    settle(h);
+    assert!(
+        tcp(h).distance_mm(&teach_start(h)) < 1e-3,
+        "at the teach start"
+    );
+    click(h, teach::START_LABEL);
+    run_until(h, Duration::from_secs(10), "the positioned question", |a| {
+        a.live()
+            .procedure
+            .as_ref()
+            .is_some_and(|p| p.awaiting.is_some())
+    });
+    h.step();
+    click(h, teach::CONFIRM_LABEL);
+}
+
+fn taught_events(a: &SeamPilotApp) -> usize {
+    a.live().procedure.as_ref().map_or(0, |p| {
+        p.events
+            .iter()
+            .filter(|e| matches!(e, ProcedureEvent::Taught { .. }))
+            .count()
+    })
+}
+
+fn files_ending(dir: &Path, end: &str) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .map(|e| e.path())
+                .filter(|p| p.to_string_lossy().ends_with(end))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    move_and_start(&mut h);
+    run_until(&mut h, Duration::from_mins(1), "the teach to end", |a| {
+        a.panels().teach.report().is_some() || a.panels().teach.error().is_some()
+    });
+    h.step();
+    let app = h.state();
+    let t = &app.panels().teach;
+    assert_eq!(t.error(), None);
+    let r = t.report().expect("a report");
+    assert_eq!(r.ended, TeachEnd::SeamLost, "{}", r.end_message);
+    // Every stored location reached the panel, live.
+    assert_eq!(t.stops().len(), taught_events(app));
+    assert_eq!(t.stops().len(), r.raw.len());
+    assert!(r.length_mm > 150.0, "{} mm of a 218 mm seam", r.length_mm);
+    // On the seam: the simulator's truth judges the path (noise-free, true
+    // sensor tool: what is left is the method's own geometric error).
+    let acc = r.accuracy.as_ref().expect("simulator truth");
+    assert!(
+        acc.rms_um < 15.0 && acc.max_um < 40.0,
+        "{:.1} µm RMS, {:.1} µm max",
+        acc.rms_um,
+        acc.max_um
+    );
+    // The journal exists until the path is saved; then only the path does.
+    let paths = dir.path().join("paths");
+    assert_eq!(files_ending(&paths, ".journal.jsonl").len(), 1);
+    click(&mut h, teach::SAVE_LABEL);
+    let saved = files_ending(&paths, ".path.json");
+    assert_eq!(saved.len(), 1, "{saved:?}");
+    let file = PathFile::load(&saved[0]).expect("the saved path loads");
+    let n = h
+        .state()
+        .panels()
+        .teach
+        .report()
+        .expect("report")
+        .path
+        .points
+        .len();
+    assert_eq!(file.points.len(), n);
+    assert!(files_ending(&paths, ".journal.jsonl").is_empty());
+
+    // Replay the path just taught.
+    click(&mut h, "Replay");
+    click(&mut h, replay::MOVE_TO_PATH_LABEL);
+    click(&mut h, replay::MOVE_NOW_LABEL);
+    settle(&mut h);
+    click(&mut h, replay::RUN_LABEL);
+    run_until(
+        &mut h,
+        Duration::from_secs(10),
+        "the replay's question",
+        |a| {
+            a.live()
+                .procedure
+                .as_ref()
+                .is_some_and(|p| p.awaiting.is_some())
+        },
+    );
+    h.step();
+    click(&mut h, replay::CONFIRM_LABEL);
+    run_until(&mut h, Duration::from_mins(1), "the replay to end", |a| {
+        a.panels().replay.report().is_some() || a.panels().replay.error().is_some()
+    });
+    h.step();
+    let rp = h.state().panels().replay.report().expect("a replay report");
+    assert!(rp.completed && rp.pass, "{}", rp.verdict);
+    assert_eq!(rp.visited, n);
+    assert!(rp.max_abs_ys_um < 30.0 && rp.max_abs_zs_um < 30.0, "{rp:?}");
+    h.get_by_label("PASS");
+}
+
+#[test]
+fn stop_mid_teach_stops_the_robot_and_keeps_the_locations() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // Real time, 20× sped up: the teach is mid-motion when STOP lands.
+    let mut h = sine_app(dir.path(), "none", TimeMode::Real { speed: 20.0 });
+    move_and_start(&mut h);
+    // Past the 8 end stops at the start, some way along the seam.
+    run_until(&mut h, Duration::from_secs(20), "a few locations", |a| {
+        a.panels().teach.stops().len() >= 20
+    });
+    // The panel's own STOP (the top bar has one too).
+    let stops: Vec<_> = h.get_all_by_label("STOP").collect();
+    assert_eq!(stops.len(), 2, "the top bar's and the panel's");
+    stops[1].click();
+    h.step();
+    h.step();
+    run_until(&mut h, Duration::from_secs(20), "the teach to end", |a| {
+        a.panels().teach.report().is_some() || a.panels().teach.error().is_some()
+    });
+    settle(&mut h);
+    let app = h.state();
+    let r = app.panels().teach.report().expect("a report, not an error");
+    assert_eq!(r.ended, TeachEnd::Stopped, "{}", r.end_message);
+    assert!(
+        r.raw.len() >= 5 && r.length_mm < 150.0,
+        "{} mm",
+        r.length_mm
+    );
+    assert_eq!(app.panels().teach.stops().len(), r.raw.len());
+    assert_eq!(taught_events(app), r.raw.len());
+    let status = &app.live().snapshot.as_ref().expect("snapshot").robot.status;
+    assert!(!status.moving, "the robot stopped");
+    assert!(!app.live().busy());
+    // What was taught is a path the operator can save.
+    assert!(
+        app.panels()
+            .teach
+            .path()
+            .is_some_and(|p| !p.file.points.is_empty())
+    );
+    h.get_by_label(teach::SAVE_LABEL);
+}
+
+#[test]
+fn an_interrupted_teach_is_offered_and_recovered() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let paths = dir.path().join("paths");
+    std::fs::create_dir_all(&paths).expect("mkdir");
+    // A journal as a killed teach leaves it: header, 12 locations, no end.
+    let j = paths.join("teach-sine.journal.jsonl");
+    let params = TeachParams {
+        journal: Some(j.clone()),
+        ..TeachParams::paper(2.0)
+    };
+    let tool = Location::translation(0.0, 0.0, 250.0);
+    let header = JournalHeader::new("sine", "2026-12-14T09:00:00Z", &tool, &params);
+    let mut w = JournalWriter::create(&j, &header).expect("journal");
+    for i in 0..12 {
+        let x = 2.0 * f64::from(i);
+        w.append(&TaughtPoint {
+            index: i as usize,
+            location: Location::trans(600.0 + x, 0.0, -580.0, 0.0, 180.0, 0.0),
+            point: SeamPoint {
+                xs_mm: 0.0,
+                ys_mm: 0.01,
+                zs_mm: -0.02,
+                rho_deg: 0.1,
+            },
+            arc_mm: x,
+            step_mm: if i == 0 { 0.0 } else { 2.0 },
+            t_s: f64::from(i),
+        })
+        .expect("append");
+    }
+    drop(w);
+    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    h.get_by_label_contains("teach-sine.journal.jsonl");
+    h.get_by_label_contains("12 locations, did not end normally");
+    click(&mut h, teach::RECOVER_LABEL);
+    let t = &h.state().panels().teach;
+    let p = t.path().expect("recovered");
+    assert_eq!(p.file.points.len(), 12);
+    assert_eq!(t.stops().len(), 12);
+    assert!(
+        p.file.meta.note.contains("recovered"),
+        "{}",
+        p.file.meta.note
+    );
+    assert!((p.file.points[11].arc_mm - 22.0).abs() < 1e-9);
+    // Saved, the journal goes; the offer with it.
+    click(&mut h, teach::SAVE_LABEL);
+    assert!(!j.exists());
+    assert_eq!(files_ending(&paths, ".path.json").len(), 1);
+    h.step();
+    assert!(h.query_by_label(teach::RECOVER_LABEL).is_none());
+}
