@@ -344,3 +344,78 @@ fn an_interrupted_teach_is_offered_and_recovered() {
     h.step();
     assert!(h.query_by_label(teach::RECOVER_LABEL).is_none());
 }
+
+/// The Fig. 6a projection and a Fig. 6b series drawn from fixed numbers,
+/// compared pixel by pixel with `tests/snapshots/` (the default tight
+/// threshold). `UPDATE_SNAPSHOTS=1 cargo test --test gui_teach` rewrites them.
+#[test]
+fn plots_snapshot() {
+    use seampilot::app::theme::{self, Palette, ThemeChoice};
+    use seampilot::panels::path_plots::{
+        Projection, ProjectionData, ReplaySeries, projection, replay_series,
+    };
+    // A sine seam (A = 10 mm, λ = 100 mm) and stops 1.5 mm apart along it.
+    let seam: Vec<[f64; 3]> = (0..=100)
+        .map(|i| {
+            let x = 2.0 * f64::from(i);
+            [x, 10.0 * (std::f64::consts::TAU * x / 100.0).sin(), -600.0]
+        })
+        .collect();
+    let stops: Vec<[f64; 3]> = (0..=80)
+        .map(|i| {
+            let x = 1.5 * f64::from(i);
+            [x, 10.0 * (std::f64::consts::TAU * x / 100.0).sin(), -600.0]
+        })
+        .collect();
+    // Replay readings: a deterministic wiggle, two of them outside the band.
+    let readings: Vec<(f64, f64, bool)> = (0..120)
+        .map(|i| {
+            let s = f64::from(i);
+            let v = 60.0 * (s * 0.7).sin() + 25.0 * (s * 2.3).cos();
+            if i == 40 || i == 90 {
+                (s, 420.0, false)
+            } else {
+                (s, v, true)
+            }
+        })
+        .collect();
+    let p = Palette::of(ThemeChoice::Light);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(760.0, 250.0))
+        .with_theme(egui::Theme::Light)
+        .with_context_setup(|ctx| theme::apply(ctx, ThemeChoice::Light))
+        .wgpu()
+        .build_ui(move |ui| {
+            ui.horizontal_top(|ui| {
+                projection(
+                    ui,
+                    "snap-xy",
+                    &p,
+                    Projection::Xy,
+                    &ProjectionData {
+                        stops: &stops,
+                        path: &[],
+                        seam: &seam,
+                    },
+                    egui::vec2(360.0, 230.0),
+                );
+                replay_series(
+                    ui,
+                    "snap-ys",
+                    &p,
+                    &ReplaySeries {
+                        label: "ys (µm)",
+                        points: &readings,
+                        band: Some(356.0),
+                        rms_bound: Some(101.0),
+                        arc_span_mm: 120.0,
+                        color: p.series[0],
+                    },
+                    egui::vec2(370.0, 230.0),
+                    true,
+                );
+            });
+        });
+    h.run();
+    h.snapshot("gui_teach_plots");
+}

@@ -460,6 +460,7 @@ impl View3d {
                 }
             }
         }
+        let mut placed: Vec<Rect> = Vec::new();
         for (s, text, color) in labels.take() {
             // Near the right edge the label goes to the left of its point.
             let (offset, align) = if s.x > rect.right() - 130.0 {
@@ -468,7 +469,15 @@ impl View3d {
                 (Vec2::new(6.0, -4.0), Align2::LEFT_BOTTOM)
             };
             let galley = painter.layout_no_wrap(text, FontId::proportional(12.0), color);
-            let r = align.anchor_size(s + offset, galley.size());
+            let mut r = align.anchor_size(s + offset, galley.size());
+            // A label that would cover one already drawn goes below it.
+            for _ in 0..4 {
+                match placed.iter().find(|p| p.expand(2.0).intersects(r)) {
+                    Some(p) => r = r.translate(Vec2::new(0.0, p.bottom() + 5.0 - r.top())),
+                    None => break,
+                }
+            }
+            placed.push(r);
             painter.rect_filled(r.expand(2.0), 3.0, bg.gamma_multiply(0.85));
             painter.galley(r.min, galley, color);
         }
