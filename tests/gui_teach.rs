@@ -218,8 +218,15 @@ fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
     assert_eq!(file.points.len(), n);
     assert!(files_ending(&paths, ".journal.jsonl").is_empty());
 
-    // Replay the path just taught.
+    // Replay it as a file, loaded through the dialog's seam (no dialog opens).
+    h.state_mut()
+        .dialogs_mut()
+        .answer(replay::LOAD_DIALOG, saved[0].clone());
     click(&mut h, "Replay");
+    h.step();
+    // The panel describes the loaded file, not the teach.
+    h.get_by_label_contains(&format!("{n} locations, "));
+    h.get_by_label_contains(&format!("— {}", saved[0].display()));
     click(&mut h, replay::MOVE_TO_PATH_LABEL);
     click(&mut h, replay::MOVE_NOW_LABEL);
     settle(&mut h);
