@@ -426,3 +426,57 @@ fn plots_snapshot() {
     h.run();
     h.snapshot("gui_teach_plots");
 }
+
+#[test]
+fn method_and_step_are_preferences_and_declining_moves_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    h.get_by_label_contains("predicts the curve");
+    click(&mut h, "Paper");
+    h.get_by_label_contains("7 steps exactly");
+    h.state_mut().prefs_mut().teach_step_mm = 2.0;
+    h.step();
+    let prefs = h.state().prefs().clone();
+    assert_eq!(
+        prefs.teach_method,
+        seampilot::backend::teach::TeachMethod::Paper
+    );
+    // They persist (eframe stores the preferences with serde).
+    let text = serde_json::to_string(&prefs).expect("serialize");
+    let back: seampilot::app::prefs::Preferences = serde_json::from_str(&text).expect("load");
+    assert_eq!(back, prefs);
+    // The start carries them; declining the positioned question moves nothing.
+    let before = tcp(&h);
+    click(&mut h, teach::START_LABEL);
+    run_until(
+        &mut h,
+        Duration::from_secs(10),
+        "the positioned question",
+        |a| {
+            a.live()
+                .procedure
+                .as_ref()
+                .is_some_and(|p| p.awaiting.is_some())
+        },
+    );
+    h.step();
+    assert!(
+        h.state()
+            .live()
+            .log
+            .iter()
+            .any(|l| l.message.starts_with("teach: paper method, Δ = 2 mm")),
+        "the start names the method and Δ"
+    );
+    let cancels: Vec<_> = h.get_all_by_label("Cancel").collect();
+    cancels[0].click();
+    h.step();
+    h.step();
+    run_until(&mut h, Duration::from_secs(10), "the teach to end", |a| {
+        a.panels().teach.error().is_some()
+    });
+    settle(&mut h);
+    assert!(tcp(&h).distance_mm(&before) < 1e-9, "nothing moved");
+    assert!(files_ending(&dir.path().join("paths"), ".journal.jsonl").is_empty());
+    assert!(h.state().panels().teach.report().is_none());
+}

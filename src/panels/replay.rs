@@ -61,6 +61,9 @@ pub struct ReplayPanel {
     load_error: Option<String>,
     confirm_move: bool,
     requested: Option<u64>,
+    /// `live.last_stop` when the start was sent: a STOP after it discards a
+    /// start still queued, so the panel stops waiting for it.
+    stop_at_request: Option<f64>,
     run: Option<u64>,
     cursor: usize,
     finished: bool,
@@ -72,6 +75,8 @@ pub struct ReplayPanel {
     n_locations: usize,
     report: Option<Box<ReplayReport>>,
     error: Option<String>,
+    /// The operator ended it (declined, STOP or abort before it began).
+    by_operator: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -108,6 +113,13 @@ impl ReplayPanel {
 
     fn follow(&mut self, cx: &PanelContext<'_>) {
         let live = cx.live;
+        if self.requested == Some(live.runs)
+            && live_stop(live) != self.stop_at_request
+            && !live.busy()
+        {
+            // STOP was pressed before the procedure began: its start was discarded.
+            self.requested = None;
+        }
         let Some(p) = live.procedure.as_ref() else {
             return;
         };
@@ -153,7 +165,10 @@ impl ReplayPanel {
                         self.report = Some(r.clone());
                     }
                 }
-                Err(e) => self.error = Some(e.to_string()),
+                Err(e) => {
+                    self.by_operator = is_operator(e);
+                    self.error = Some(e.to_string());
+                }
             }
         }
     }
@@ -355,6 +370,7 @@ impl ReplayPanel {
                         Box::new(params),
                     ))));
                     self.requested = Some(live.runs);
+                    self.stop_at_request = live_stop(cx.live);
                     self.run = None;
                     self.live.clear();
                     self.report = None;
@@ -405,7 +421,11 @@ impl ReplayPanel {
         }
         card_sized(ui, &p, "Verdict", Vec2::new(w, 0.0), |ui| {
             if let Some(e) = &self.error {
-                pill(ui, &p, Status::Fault, "Replay failed");
+                if self.by_operator {
+                    pill(ui, &p, Status::Attention, "Replay not run");
+                } else {
+                    pill(ui, &p, Status::Fault, "Replay failed");
+                }
                 ui.label(RichText::new(e).color(p.fault));
             }
             let within = self.live.iter().filter(|r| r.pass).count();
@@ -574,4 +594,15 @@ fn tool_name(t: ToolKind) -> &'static str {
         ToolKind::Sensor => "sensor",
         ToolKind::Laser => "laser",
     }
+}
+
+/// Did the operator end it (declined, STOP, abort)?
+fn is_operator(e: &crate::backend::procedure::ProcedureError) -> bool {
+    use crate::backend::procedure::ProcedureError as E;
+    matches!(e, E::Declined(_) | E::Stopped | E::Aborted)
+}
+
+/// When the last STOP was executed (s since 1970), if ever.
+fn live_stop(live: &crate::app::live::LiveState) -> Option<f64> {
+    live.last_stop.map(|(t, _)| t)
 }

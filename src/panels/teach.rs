@@ -94,6 +94,9 @@ struct FoundJournal {
 pub struct TeachPanel {
     /// `live.runs` when this panel sent the start (the run is the next one).
     requested: Option<u64>,
+    /// `live.last_stop` when the start was sent: a STOP after it discards a
+    /// start still queued, so the panel stops waiting for it.
+    stop_at_request: Option<f64>,
     /// The run this panel started.
     run: Option<u64>,
     /// Events of that run already taken.
@@ -106,6 +109,8 @@ pub struct TeachPanel {
     reading: Option<(SeamPoint, bool)>,
     report: Option<Box<TeachReport>>,
     error: Option<String>,
+    /// The operator ended it (declined, STOP or abort before it began).
+    by_operator: bool,
     path: Option<TaughtPath>,
     /// The journal of the run this panel started.
     journal: Option<PathBuf>,
@@ -154,6 +159,13 @@ impl TeachPanel {
     /// Take the events of the run this panel started.
     fn follow(&mut self, cx: &mut PanelContext<'_>) {
         let live = cx.live;
+        if self.requested == Some(live.runs)
+            && live_stop(live) != self.stop_at_request
+            && !live.busy()
+        {
+            // STOP was pressed before the procedure began: its start was discarded.
+            self.requested = None;
+        }
         let Some(p) = live.procedure.as_ref() else {
             return;
         };
@@ -220,6 +232,7 @@ impl TeachPanel {
                 }
             }
             Err(e) => {
+                self.by_operator = is_operator(e);
                 self.error = Some(e.to_string());
                 // A cell fault mid-teach: what was taught is in the journal.
                 if self.journal.as_ref().is_some_and(|j| j.exists()) {
@@ -661,6 +674,7 @@ impl TeachPanel {
             Box::new(params),
         ))));
         self.requested = Some(cx.live.runs);
+        self.stop_at_request = live_stop(cx.live);
         self.run = None;
         self.stops.clear();
         self.reading = None;
@@ -727,7 +741,11 @@ impl TeachPanel {
         let mut save_as = false;
         card_sized(ui, &p, "Result", Vec2::new(w, 0.0), |ui| {
             if let Some(e) = &self.error {
-                pill(ui, &p, Status::Fault, "Teach failed");
+                if self.by_operator {
+                    pill(ui, &p, Status::Attention, "Teach not run");
+                } else {
+                    pill(ui, &p, Status::Fault, "Teach failed");
+                }
                 ui.label(RichText::new(e).color(p.fault));
                 if self.journal.as_ref().is_some_and(|j| j.exists()) {
                     muted(
@@ -1026,6 +1044,17 @@ fn default_stem(f: &PathFile) -> String {
         date
     };
     file_safe(&format!("{}-{stamp}", f.meta.cell))
+}
+
+/// Did the operator end it (declined, STOP, abort)?
+fn is_operator(e: &crate::backend::procedure::ProcedureError) -> bool {
+    use crate::backend::procedure::ProcedureError as E;
+    matches!(e, E::Declined(_) | E::Stopped | E::Aborted)
+}
+
+/// When the last STOP was executed (s since 1970), if ever.
+fn live_stop(live: &crate::app::live::LiveState) -> Option<f64> {
+    live.last_stop.map(|(t, _)| t)
 }
 
 #[cfg(test)]
