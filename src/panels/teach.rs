@@ -124,6 +124,10 @@ pub struct TeachPanel {
     fitted: bool,
     seam_key: usize,
     seam: Vec<[f64; 3]>,
+    /// Where the procedure last put the sensor TCP (the backend sends no
+    /// state snapshots while a procedure runs), and the robot's pose for it.
+    robot_tcp: Option<Location>,
+    robot_pose: Option<(Location, crate::geometry::Joints)>,
 }
 
 impl TeachPanel {
@@ -198,9 +202,11 @@ impl TeachPanel {
                         t_s: 0.0,
                     });
                     self.reading = Some((*point, true));
+                    self.robot_tcp = Some(*location);
                 }
-                ProcedureEvent::Reading { reading, .. } => {
+                ProcedureEvent::Reading { reading, tcp, .. } => {
                     self.reading = reading.point.map(|q| (q, reading.is_valid()));
+                    self.robot_tcp = Some(*tcp);
                 }
                 _ => {}
             }
@@ -348,7 +354,7 @@ impl TeachPanel {
         folder: &Path,
         w: f32,
     ) {
-        if self.found.is_empty() || self.dismissed {
+        if self.found.is_empty() || self.dismissed || cx.live.busy() {
             return;
         }
         let p = cx.palette;
@@ -518,7 +524,7 @@ impl TeachPanel {
                 {
                     self.confirm_move = true;
                 }
-                if let Some(d) = away_mm {
+                if let Some(d) = away_mm.filter(|_| !running) {
                     if d < 0.5 {
                         pill(ui, &p, Status::Good, "there");
                     } else {
@@ -682,6 +688,8 @@ impl TeachPanel {
         self.error = None;
         self.message = None;
         self.journal = Some(journal);
+        self.robot_tcp = None;
+        self.robot_pose = None;
     }
 
     fn live_card(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>, w: f32) {
@@ -958,6 +966,28 @@ impl TeachPanel {
         let live = cx.live;
         let model = live.model();
         let snap = live.snapshot.as_deref();
+        let running = self.run == Some(live.runs) && live.busy();
+        // While teaching, the robot is drawn where the procedure put the
+        // sensor: flange = TCP : TOOL⁻¹, joints by inverse kinematics.
+        if running
+            && let (Some(tcp), Some(s)) = (self.robot_tcp, snap)
+            && self.robot_pose.as_ref().is_none_or(|(t, _)| *t != tcp)
+        {
+            let flange = tcp * s.tools.sensor.inverse();
+            let from = self.robot_pose.as_ref().map_or(s.robot.joints, |(_, q)| *q);
+            if let Ok(q) = model.inverse_nearest(&flange, &from) {
+                self.robot_pose = Some((tcp, q));
+            }
+        }
+        if !running {
+            self.robot_pose = None;
+        }
+        let pose = self.robot_pose.as_ref().map(|(tcp, q)| {
+            (
+                *tcp * snap.map_or_else(Location::identity, |s| s.tools.sensor.inverse()),
+                *q,
+            )
+        });
         let locs: Vec<Location> = if self.stops.is_empty() {
             self.path
                 .as_ref()
@@ -969,8 +999,11 @@ impl TeachPanel {
         let scene = Scene {
             scenario: live.scenario().map(AsRef::as_ref),
             model: &model,
-            joints: snap.map(|s| &s.robot.joints),
-            flange: snap.map(|s| s.robot.flange),
+            joints: pose
+                .as_ref()
+                .map(|(_, q)| q)
+                .or(snap.map(|s| &s.robot.joints)),
+            flange: pose.map(|(f, _)| f).or(snap.map(|s| s.robot.flange)),
             tools: snap.map(|s| s.tools),
             active: snap.map_or(ToolKind::Sensor, |s| s.tool_kind),
             path: &locs,
