@@ -191,10 +191,11 @@ fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
     assert_eq!(t.stops().len(), r.raw.len());
     assert!(r.length_mm > 150.0, "{} mm of a 218 mm seam", r.length_mm);
     // On the seam: the simulator's truth judges the path (noise-free, true
-    // sensor tool: what is left is the method's own geometric error).
+    // sensor tool: what is left is the method's own geometric error, measured
+    // 2.3 µm RMS and 4.8 µm max along the polyline through the locations).
     let acc = r.accuracy.as_ref().expect("simulator truth");
     assert!(
-        acc.rms_um < 15.0 && acc.max_um < 40.0,
+        acc.rms_um < 5.0 && acc.max_um < 10.0,
         "{:.1} µm RMS, {:.1} µm max",
         acc.rms_um,
         acc.max_um
@@ -251,7 +252,7 @@ fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
     let rp = h.state().panels().replay.report().expect("a replay report");
     assert!(rp.completed && rp.pass, "{}", rp.verdict);
     assert_eq!(rp.visited, n);
-    assert!(rp.max_abs_ys_um < 30.0 && rp.max_abs_zs_um < 30.0, "{rp:?}");
+    assert!(rp.max_abs_ys_um < 5.0 && rp.max_abs_zs_um < 5.0, "{rp:?}");
     h.get_by_label("PASS");
 }
 
@@ -479,4 +480,77 @@ fn method_and_step_are_preferences_and_declining_moves_nothing() {
     assert!(tcp(&h).distance_mm(&before) < 1e-9, "nothing moved");
     assert!(files_ending(&dir.path().join("paths"), ".journal.jsonl").is_empty());
     assert!(h.state().panels().teach.report().is_none());
+}
+
+#[test]
+fn a_laser_replay_puts_the_true_focus_on_the_seam() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    // Both tools as calibrated perfectly: the focus lands where the sensor saw the seam.
+    let laser = h
+        .state()
+        .live()
+        .scenario()
+        .expect("simulated")
+        .laser_tool
+        .truth;
+    h.state_mut().dispatch(Action::Send(Command::SetTool {
+        kind: ToolKind::Laser,
+        tool: laser,
+    }));
+    settle(&mut h);
+    move_and_start(&mut h);
+    run_until(&mut h, Duration::from_mins(1), "the teach to end", |a| {
+        a.panels().teach.report().is_some() || a.panels().teach.error().is_some()
+    });
+    let n = h
+        .state()
+        .panels()
+        .teach
+        .report()
+        .expect("taught")
+        .path
+        .points
+        .len();
+    click(&mut h, "Replay");
+    click(&mut h, "Laser");
+    assert_eq!(h.state().prefs().replay_tool, ToolKind::Laser);
+    click(&mut h, replay::MOVE_TO_PATH_LABEL);
+    click(&mut h, replay::MOVE_NOW_LABEL);
+    settle(&mut h);
+    let snap = h.state().live().snapshot.as_ref().expect("snapshot");
+    assert_eq!(
+        snap.tool_kind,
+        ToolKind::Laser,
+        "the move selected the laser tool"
+    );
+    click(&mut h, replay::RUN_LABEL);
+    run_until(
+        &mut h,
+        Duration::from_secs(10),
+        "the replay's question",
+        |a| {
+            a.live()
+                .procedure
+                .as_ref()
+                .is_some_and(|p| p.awaiting.is_some())
+        },
+    );
+    h.step();
+    click(&mut h, replay::CONFIRM_LABEL);
+    run_until(&mut h, Duration::from_mins(1), "the replay to end", |a| {
+        a.panels().replay.report().is_some() || a.panels().replay.error().is_some()
+    });
+    h.step();
+    let r = h.state().panels().replay.report().expect("a replay report");
+    assert!(r.completed && r.pass, "{}", r.verdict);
+    let f = r.focus.as_ref().expect("the simulator's true focus");
+    assert_eq!(f.per_location.len(), n);
+    assert!(
+        f.rms_um < 1.0 && f.max_um < 2.0,
+        "{:.1} µm RMS, {:.1} µm max",
+        f.rms_um,
+        f.max_um
+    );
+    h.get_by_label_contains("Laser focus against the true seam");
 }

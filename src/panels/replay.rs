@@ -488,17 +488,34 @@ impl ReplayPanel {
     }
 
     fn plots(&self, ui: &mut egui::Ui, p: &crate::app::theme::Palette, size: Vec2) {
+        let laser = self.report.as_ref().is_some_and(|r| r.focus.is_some());
         ui.horizontal(|ui| {
-            ui.label(
-                RichText::new("Replay readings against arc length (Fig. 6b)")
-                    .strong()
-                    .color(p.strong),
-            );
-            muted(
-                ui,
-                p,
-                "green band: ±ε per reading · orange dashes: RMS bound · red crosses: outside ±ε",
-            );
+            if laser {
+                ui.label(
+                    RichText::new("Laser focus against the true seam (simulator)")
+                        .strong()
+                        .color(p.strong),
+                );
+                muted(
+                    ui,
+                    p,
+                    format!(
+                        "the distance of the true focus from the true seam at every location; pass: RMS ≤ {:.0} µm",
+                        ReplayParams::default().focus_tolerance_um
+                    ),
+                );
+            } else {
+                ui.label(
+                    RichText::new("Replay readings against arc length (Fig. 6b)")
+                        .strong()
+                        .color(p.strong),
+                );
+                muted(
+                    ui,
+                    p,
+                    "green band: ±ε per reading · orange dashes: RMS bound · red crosses: outside ±ε",
+                );
+            }
         });
         let bounds = self.report.as_ref().map_or_else(
             || ReplayCriterion::default().bounds(self.samples.max(1), self.n_locations.max(1)),
