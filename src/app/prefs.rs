@@ -84,7 +84,8 @@ pub struct Preferences {
     /// Teach panel: the step Δ (mm).
     pub teach_step_mm: f64,
     /// Where taught paths (and the journals of running teaches) are saved;
-    /// `None`: `seampilot-paths` in the working directory.
+    /// `None`: `paths` in seampilot's data folder (on Linux
+    /// `~/.local/share/seampilot/paths`), else `seampilot-paths` here.
     pub paths_dir: Option<PathBuf>,
     /// Replay panel: the tool whose TCP visits the locations.
     pub replay_tool: ToolKind,
@@ -117,9 +118,10 @@ impl Preferences {
     /// The folder for taught paths and teach journals.
     #[must_use]
     pub fn paths_folder(&self) -> PathBuf {
-        self.paths_dir
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("seampilot-paths"))
+        self.paths_dir.clone().unwrap_or_else(|| {
+            eframe::storage_dir("seampilot")
+                .map_or_else(|| PathBuf::from("seampilot-paths"), |d| d.join("paths"))
+        })
     }
 
     /// Load from eframe storage; defaults when absent or unreadable.
