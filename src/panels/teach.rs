@@ -114,6 +114,8 @@ pub struct TeachPanel {
     path: Option<TaughtPath>,
     /// The journal of the run this panel started.
     journal: Option<PathBuf>,
+    /// The journal of a run that failed (offered for recovery).
+    failed_journal: Option<PathBuf>,
     confirm_move: bool,
     message: Option<(Status, String)>,
     scanned: Option<PathBuf>,
@@ -240,10 +242,10 @@ impl TeachPanel {
             Err(e) => {
                 self.by_operator = is_operator(e);
                 self.error = Some(e.to_string());
-                // A cell fault mid-teach: what was taught is in the journal.
-                if self.journal.as_ref().is_some_and(|j| j.exists()) {
-                    self.scanned = None;
-                }
+                // A cell fault mid-teach: what was taught is in the journal,
+                // which the recovery card now offers (no path holds it).
+                self.failed_journal = self.journal.take().filter(|j| j.exists());
+                self.scanned = None;
             }
         }
     }
@@ -688,6 +690,7 @@ impl TeachPanel {
         self.error = None;
         self.message = None;
         self.journal = Some(journal);
+        self.failed_journal = None;
         self.robot_tcp = None;
         self.robot_pose = None;
     }
@@ -755,11 +758,14 @@ impl TeachPanel {
                     pill(ui, &p, Status::Fault, "Teach failed");
                 }
                 ui.label(RichText::new(e).color(p.fault));
-                if self.journal.as_ref().is_some_and(|j| j.exists()) {
+                if let Some(j) = self.failed_journal.as_ref().filter(|j| j.exists()) {
                     muted(
                         ui,
                         &p,
-                        "What was taught is in the journal: recover it above.",
+                        format!(
+                            "What was taught is in the journal {}: recover it above.",
+                            j.display()
+                        ),
                     );
                 }
             }
