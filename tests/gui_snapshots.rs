@@ -49,6 +49,7 @@ fn estop_state() -> LiveState {
         layout: CellLayout::default(),
         tools,
         scenario: None,
+        sim: None,
     }));
     let q = [0.0, 45.0, 20.0, 0.0, 90.0, 0.0];
     let flange = RobotModel::rx90().forward(&q);

@@ -214,6 +214,9 @@ pub struct LiveState {
     pub time: TimeSource,
     /// The next `Stopped` event ends a hold-to-jog, not an operator's STOP.
     pub expect_jog_release: bool,
+    /// Procedures started since the application began: a panel that starts
+    /// one remembers the count, so it knows the next run is its own.
+    pub started_runs: u64,
 }
 
 impl LiveState {
@@ -232,6 +235,7 @@ impl LiveState {
             unread_errors: 0,
             time,
             expect_jog_release: false,
+            started_runs: 0,
         }
     }
 
@@ -351,6 +355,7 @@ impl LiveState {
             Event::State(s) => self.snapshot = Some(s),
             Event::Sensor(r) => self.sensor.push(r),
             Event::Started { name } => {
+                self.started_runs += 1;
                 self.log(Level::Info, Source::Procedure, format!("{name}: started"));
                 self.procedure = Some(ProcedureRun {
                     name,

@@ -194,6 +194,10 @@ pub struct Connection {
     pub tools: CellTools,
     /// The scenario, when simulated (for the 3-D view).
     pub scenario: Option<Arc<Scenario>>,
+    /// The simulator itself, when simulated: tests and fault injection read
+    /// its world (e.g. the laser's pulse count). The GUI never drives a
+    /// device through it; commands go through the backend.
+    pub sim: Option<SimCell>,
 }
 
 /// What the backend tells the GUI.
@@ -337,7 +341,7 @@ impl Backend {
             .name("seampilot-backend".into())
             .spawn(move || {
                 if let Some((cell, scenario)) = cell {
-                    worker.attach(cell, scenario);
+                    worker.attach(cell, scenario, None);
                 }
                 worker.run();
             })
@@ -548,7 +552,7 @@ impl Worker {
         self.stop.clear();
     }
 
-    fn attach(&mut self, mut cell: Cell, scenario: Option<Arc<Scenario>>) {
+    fn attach(&mut self, mut cell: Cell, scenario: Option<Arc<Scenario>>, sim: Option<SimCell>) {
         // One stop signal for the handle and the devices.
         cell.stop = self.stop.clone();
         self.tool_kind = ToolKind::Sensor;
@@ -561,6 +565,7 @@ impl Worker {
             layout: cell.layout.clone(),
             tools: cell.tools,
             scenario: scenario.clone(),
+            sim,
         })));
         self.cell = Some(cell);
         self.scenario = scenario;
@@ -582,7 +587,8 @@ impl Worker {
                             Level::Info,
                             format!("connected to the simulator: {}", sc.name),
                         );
-                        self.attach(sim.cell(), Some(sc));
+                        let cell = sim.cell();
+                        self.attach(cell, Some(sc), Some(sim));
                     }
                 }
             }

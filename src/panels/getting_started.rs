@@ -25,12 +25,12 @@ pub const STEPS: [Step; 5] = [
     Step {
         title: "Calibrate sensor TCP",
         hint: "Where the sensor's measuring point really is on the flange (paper §3)",
-        panel: None,
+        panel: Some(Panel::TcpWizard),
     },
     Step {
         title: "Calibrate laser focus",
         hint: "Where the focus really is, with the beam analyzer (paper §3)",
-        panel: None,
+        panel: Some(Panel::FocusWizard),
     },
     Step {
         title: "Teach the seam",

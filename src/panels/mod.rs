@@ -7,13 +7,16 @@
 //! must name it (its title, its place in the navigation, its `ui` call).
 
 pub mod connection;
+pub mod focus_wizard;
 pub mod getting_started;
 pub mod log;
 pub mod nav;
 pub mod pendant;
 pub mod status_strip;
+pub mod tcp_wizard;
 pub mod tools;
 pub mod top_bar;
+pub mod wizard;
 
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +34,10 @@ pub enum Panel {
     /// Jog, move, watch the sensor.
     #[default]
     Pendant,
+    /// The sensor TCP calibration wizard.
+    TcpWizard,
+    /// The laser-focus calibration wizard.
+    FocusWizard,
     /// Tool definitions.
     Tools,
     /// Every event and error.
@@ -39,7 +46,14 @@ pub enum Panel {
 
 impl Panel {
     /// The navigation's order.
-    pub const ALL: [Panel; 4] = [Self::Connection, Self::Pendant, Self::Tools, Self::Log];
+    pub const ALL: [Panel; 6] = [
+        Self::Connection,
+        Self::Pendant,
+        Self::TcpWizard,
+        Self::FocusWizard,
+        Self::Tools,
+        Self::Log,
+    ];
 
     /// The navigation label.
     #[must_use]
@@ -47,6 +61,8 @@ impl Panel {
         match self {
             Self::Connection => "Connection",
             Self::Pendant => "Pendant",
+            Self::TcpWizard => "Sensor TCP",
+            Self::FocusWizard => "Laser focus",
             Self::Tools => "Tools",
             Self::Log => "Log",
         }
@@ -58,6 +74,8 @@ impl Panel {
         match self {
             Self::Connection => "Open the simulator or the real cell",
             Self::Pendant => "Jog the robot, move to a location, watch the sensor",
+            Self::TcpWizard => "Calibrate the seam sensor's TCP on the calibration plates",
+            Self::FocusWizard => "Calibrate the laser focus with the beam analyzer",
             Self::Tools => "Sensor and laser tool definitions: view, edit, load, save",
             Self::Log => "Every event and error, filterable, saved on request",
         }
@@ -69,6 +87,8 @@ impl Panel {
         match self {
             Self::Connection => "connection",
             Self::Pendant => "pendant",
+            Self::TcpWizard => "tcp-wizard",
+            Self::FocusWizard => "focus-wizard",
             Self::Tools => "tools",
             Self::Log => "log",
         }
@@ -104,6 +124,10 @@ pub struct Panels {
     pub connection: connection::ConnectionPanel,
     /// The pendant.
     pub pendant: pendant::PendantPanel,
+    /// The sensor TCP wizard.
+    pub tcp_wizard: tcp_wizard::TcpWizardPanel,
+    /// The laser-focus wizard.
+    pub focus_wizard: focus_wizard::FocusWizardPanel,
     /// The tools panel.
     pub tools: tools::ToolsPanel,
     /// The log panel.
@@ -126,6 +150,8 @@ impl Panels {
         match panel {
             Panel::Connection => self.connection.ui(ui, cx),
             Panel::Pendant => self.pendant.ui(ui, cx),
+            Panel::TcpWizard => self.tcp_wizard.ui(ui, cx),
+            Panel::FocusWizard => self.focus_wizard.ui(ui, cx),
             Panel::Tools => self.tools.ui(ui, cx),
             Panel::Log => self.log.ui(ui, cx),
         }

@@ -4,12 +4,13 @@
 
 use egui::{Align, Layout, RichText, Vec2};
 
-use super::PanelContext;
+use super::{Panel, PanelContext};
 use crate::app::actions::Action;
 use crate::app::live::Link;
 use crate::app::theme::{Palette, Status, ThemeChoice};
 use crate::app::widgets::{pill, stop_button};
 use crate::backend::cell::ToolKind;
+use crate::backend::procedure::ConfirmKind;
 use crate::backend::thread::Command;
 
 /// Height of the top bar (points).
@@ -102,7 +103,17 @@ fn status_items(ui: &mut egui::Ui, cx: &mut PanelContext<'_>, bar: &Palette) {
             // Wizards ask in their own panel; this is the answer from anywhere.
             pill(ui, &bar, Status::Attention, "Waiting for you")
                 .on_hover_text(req.message.as_str());
-            if ui
+            if req.kind == ConfirmKind::ArmLaser {
+                // Arming the laser is a deliberate step of the focus wizard,
+                // never a generic "Confirm".
+                if ui
+                    .button("Arm the laser in the focus wizard…")
+                    .on_hover_text(req.message.as_str())
+                    .clicked()
+                {
+                    cx.act(Action::Show(Panel::FocusWizard));
+                }
+            } else if ui
                 .button("Confirm")
                 .on_hover_text(req.message.as_str())
                 .clicked()
