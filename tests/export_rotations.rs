@@ -539,7 +539,12 @@ fn printed_paths_rebuild_within_their_precision() {
                 method: "paper".into(),
                 step_mm: 1.0,
                 note: String::new(),
+                options: Vec::new(),
+                spacing_mm: None,
+                ended: None,
+                stops: None,
             },
+            raw: Vec::new(),
         };
         for &format in Format::all() {
             let text = export_path(&path, format).expect("exports");

@@ -8,7 +8,9 @@ pub mod devices;
 pub mod focus;
 pub mod guard;
 pub mod procedure;
+pub mod serial;
 pub mod tcp;
+pub mod teach;
 pub mod thread;
 
 pub use cell::{Cell, CellLayout, CellMode, CellTools, Clock, StopSignal, ToolKind};

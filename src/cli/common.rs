@@ -1,20 +1,29 @@
 //! What the headless subcommands share: opening a cell from `--scenario` (the
 //! built-in simulator on virtual time) or `--port` (a real controller, or
 //! `seampilot sim-device`), and loading scenarios.
+//!
+//! With `--port`, a `--scenario` given as well is read as the *description*
+//! of the hardware cell: its robot model, safety limits, assumed tools and
+//! layout hints (start poses). Nothing of its truth or noise is used. Without
+//! it the cell is an RX90 with the default limits, both tools at the flange
+//! and no start poses.
 
 use std::path::Path;
 
 use anyhow::Context;
 use clap::Args;
 
-use crate::backend::Cell;
+use crate::backend::serial::{SerialConfig, open_serial_cell};
+use crate::backend::{Cell, StopSignal};
 use crate::sim::{Scenario, SimCell, TimeMode};
 
 /// Which cell a subcommand runs on.
 #[derive(Debug, Clone, Args)]
 pub struct CellArgs {
-    /// Scenario file, or the name of a shipped one (paper, helix): the built-in simulator.
-    #[arg(long, conflicts_with = "port", required_unless_present = "port")]
+    /// Scenario file, or the name of a shipped one (paper, helix): the built-in
+    /// simulator. With `--port`: the hardware cell's description (robot model,
+    /// safety limits, assumed tools, start poses), no truth.
+    #[arg(long, required_unless_present = "port")]
     pub scenario: Option<String>,
     /// Serial port of the robot controller (the real cell, or `seampilot sim-device`).
     #[arg(long)]
@@ -23,8 +32,11 @@ pub struct CellArgs {
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
     /// Serial port of the beam analyzer, if it has its own line.
-    #[arg(long)]
+    #[arg(long, requires = "port")]
     pub analyzer_port: Option<String>,
+    /// Baud rate of the beam analyzer's line.
+    #[arg(long, default_value_t = 115_200)]
+    pub analyzer_baud: u32,
     /// Override the scenario's seed (simulator only).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -42,15 +54,26 @@ impl CellArgs {
     /// Open the cell these arguments name.
     pub fn open(&self) -> anyhow::Result<OpenedCell> {
         match (&self.scenario, &self.port) {
-            (Some(s), _) => {
+            (description, Some(port)) => {
+                if self.seed.is_some() {
+                    anyhow::bail!("--seed applies to the simulator only, not with --port");
+                }
+                let mut cfg = match description {
+                    Some(s) => crate::sim::device::serial_config(port, &load_scenario(s)?),
+                    None => SerialConfig::new(port),
+                };
+                cfg.baud = self.baud;
+                cfg.analyzer_port.clone_from(&self.analyzer_port);
+                cfg.analyzer_baud = self.analyzer_baud;
+                let cell = open_serial_cell(&cfg, StopSignal::new())?;
+                Ok(OpenedCell { cell, sim: None })
+            }
+            (Some(s), None) => {
                 let sim = open_sim(s, self.seed)?;
                 Ok(OpenedCell {
                     cell: sim.cell(),
                     sim: Some(sim),
                 })
-            }
-            (None, Some(port)) => {
-                anyhow::bail!("serial cells are not available in this build yet (port {port})")
             }
             (None, None) => anyhow::bail!("give --scenario FILE or --port DEVICE"),
         }
@@ -85,55 +108,143 @@ pub enum Answer {
     NoLaser,
 }
 
-/// Run a procedure through the backend thread — the same path the GUI takes —
-/// on an opened cell; print progress to stderr when `verbose`; answer
-/// confirmations by `answer`. Returns the outcome and every procedure event.
-pub fn run_through_backend(
-    opened: OpenedCell,
-    request: crate::backend::thread::ProcedureRequest,
+/// A headless session on the backend thread — the same path the GUI takes:
+/// the same thread owns the cell, the same STOP, the same guard. Commands
+/// are sent and waited for; confirmations are answered by an explicit policy.
+pub struct Session {
+    backend: crate::backend::thread::Backend,
     answer: Answer,
     verbose: bool,
-) -> anyhow::Result<(
-    crate::backend::thread::ProcedureOutcome,
-    Vec<crate::backend::ProcedureEvent>,
-)> {
-    use crate::backend::procedure::ConfirmKind;
-    use crate::backend::thread::{Backend, Command, Event};
+    /// The cell's mode (simulator or hardware), for reports.
+    pub mode: crate::backend::CellMode,
+    /// The cell's layout hints.
+    pub layout: crate::backend::CellLayout,
+}
 
-    let scenario = opened.sim.as_ref().map(SimCell::scenario);
-    let backend = Backend::spawn_with_cell(opened.cell, scenario, Box::new(|| {}));
-    backend.send(Command::StreamSensor(false))?;
-    backend.send(Command::Start(request))?;
-    let mut events = Vec::new();
-    loop {
-        let Some(e) = backend.recv_timeout(std::time::Duration::from_hours(1)) else {
-            anyhow::bail!("the procedure did not finish within an hour");
-        };
-        match e {
-            Event::Procedure(p) => {
-                if verbose && let crate::backend::ProcedureEvent::Step { index, total, name } = &p {
-                    eprintln!("[{index}/{total}] {name}");
-                }
-                events.push(p);
+impl Session {
+    /// Hand the opened cell to a backend thread.
+    pub fn start(opened: OpenedCell, answer: Answer, verbose: bool) -> anyhow::Result<Self> {
+        use crate::backend::thread::{Backend, Command, Event};
+        let scenario = opened.sim.as_ref().map(SimCell::scenario);
+        let backend = Backend::spawn_with_cell(opened.cell, scenario, Box::new(|| {}));
+        backend.send(Command::StreamSensor(false))?;
+        let end = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        while std::time::Instant::now() < end {
+            if let Some(Event::Connected(c)) =
+                backend.recv_timeout(std::time::Duration::from_millis(50))
+            {
+                return Ok(Self {
+                    backend,
+                    answer,
+                    verbose,
+                    mode: c.mode,
+                    layout: c.layout,
+                });
             }
-            Event::AwaitingConfirmation(req) => {
-                let yes = match answer {
-                    Answer::Yes => true,
-                    Answer::NoLaser => req.kind != ConfirmKind::ArmLaser,
-                };
-                if verbose {
-                    eprintln!(
-                        "{} → {}",
-                        req.message,
-                        if yes { "confirmed" } else { "declined" }
-                    );
+        }
+        anyhow::bail!("the backend did not open the cell within 30 s")
+    }
+
+    /// Send commands and wait until the backend has done them all; the
+    /// first error it reports is returned.
+    pub fn command(&self, cmds: Vec<crate::backend::thread::Command>) -> anyhow::Result<()> {
+        use crate::backend::thread::Event;
+        for c in cmds {
+            self.backend.send(c)?;
+        }
+        let mut first_error = None;
+        loop {
+            match self
+                .backend
+                .recv_timeout(std::time::Duration::from_millis(20))
+            {
+                Some(Event::Error(e)) => {
+                    first_error.get_or_insert(e);
                 }
-                backend.send(Command::Confirm(yes))?;
+                None if self.backend.pending_commands() == 0 => break,
+                Some(_) | None => {}
             }
-            Event::Finished { result, .. } => return Ok((*result?, events)),
-            Event::Error(msg) if verbose => eprintln!("error: {msg}"),
-            Event::Log { message, .. } if verbose => eprintln!("{message}"),
-            _ => {}
+        }
+        // Drain what arrived with the last command.
+        while let Some(e) = self.backend.try_recv() {
+            if let Event::Error(msg) = e {
+                first_error.get_or_insert(msg);
+            }
+        }
+        first_error.map_or(Ok(()), |e| Err(anyhow::anyhow!(e)))
+    }
+
+    /// Move as an operator would: make `kind` the active tool and joint-move
+    /// its TCP to `target`.
+    pub fn operator_to(
+        &self,
+        kind: crate::backend::ToolKind,
+        target: Option<crate::geometry::Location>,
+        what: &str,
+    ) -> anyhow::Result<()> {
+        use crate::backend::devices::MotionKind;
+        use crate::backend::thread::Command;
+        let target = target.ok_or_else(|| anyhow::anyhow!("the cell's layout gives no {what}"))?;
+        self.command(vec![
+            Command::SelectTool(kind),
+            Command::MoveTo {
+                target,
+                speed_mm_s: OPERATOR_SPEED_MM_S,
+                kind: MotionKind::Joint,
+            },
+        ])
+        .map_err(|e| anyhow::anyhow!("cannot move to the {what} {target}: {e}"))
+    }
+
+    /// Run a procedure; returns its result and every event it emitted.
+    pub fn run(
+        &self,
+        request: crate::backend::thread::ProcedureRequest,
+    ) -> anyhow::Result<(
+        Result<crate::backend::thread::ProcedureOutcome, crate::backend::ProcedureError>,
+        Vec<crate::backend::ProcedureEvent>,
+    )> {
+        use crate::backend::procedure::ConfirmKind;
+        use crate::backend::thread::{Command, Event};
+        self.backend.send(Command::Start(request))?;
+        let mut events = Vec::new();
+        loop {
+            let Some(e) = self
+                .backend
+                .recv_timeout(std::time::Duration::from_hours(1))
+            else {
+                anyhow::bail!("the procedure did not finish within an hour");
+            };
+            match e {
+                Event::Procedure(p) => {
+                    if self.verbose
+                        && let crate::backend::ProcedureEvent::Step { index, total, name } = &p
+                    {
+                        eprintln!("[{index}/{total}] {name}");
+                    }
+                    events.push(p);
+                }
+                Event::AwaitingConfirmation(req) => {
+                    let yes = match self.answer {
+                        Answer::Yes => true,
+                        Answer::NoLaser => req.kind != ConfirmKind::ArmLaser,
+                    };
+                    if self.verbose {
+                        eprintln!(
+                            "{} → {}",
+                            req.message,
+                            if yes { "confirmed" } else { "declined" }
+                        );
+                    }
+                    self.backend.send(Command::Confirm(yes))?;
+                }
+                Event::Finished { result, .. } => return Ok((result.map(|b| *b), events)),
+                Event::Error(msg) if self.verbose => eprintln!("error: {msg}"),
+                _ => {}
+            }
         }
     }
 }
+
+/// Speed of the operator's positioning moves in headless runs (mm/s).
+pub const OPERATOR_SPEED_MM_S: f64 = 100.0;

@@ -9,6 +9,7 @@ mod loc;
 mod monte_carlo;
 mod screenshots;
 mod sense;
+mod sim_device;
 mod teach;
 
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ pub enum Command {
     Sense(sense::SenseArgs),
     /// Many seeded runs of a procedure: empirical against predicted spread.
     MonteCarlo(monte_carlo::McArgs),
+    /// Serve the simulated controller on a pseudo-terminal (prints `device: /dev/pts/N`).
+    SimDevice(sim_device::SimDeviceArgs),
     /// Export a tool or a taught path to a controller language (or JSON, CSV).
     Export(export::ExportArgs),
     /// Import a tool definition from a controller file into a tool file.
@@ -47,6 +50,12 @@ pub enum Command {
     CalibrateTcp(calibrate::CalibrateTcpArgs),
     /// Calibrate the laser focus with the beam analyzer (fires the laser).
     CalibrateFocus(calibrate::CalibrateFocusArgs),
+    /// Teach the seam under the sensor (paper §4): center on it, follow it, store the path.
+    Teach(teach::TeachArgs),
+    /// Replay a taught path with the sensor or the laser tool and judge it (Fig. 6b).
+    Replay(teach::ReplayArgs),
+    /// Recover a path from the journal of an interrupted teach.
+    Recover(teach::RecoverArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -73,11 +82,15 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Ik(a) => loc::run_ik(&a),
         Command::Sense(a) => sense::run(&a),
         Command::MonteCarlo(a) => monte_carlo::run(&a),
+        Command::SimDevice(a) => sim_device::run(&a),
         Command::Export(a) => export::run_export(&a),
         Command::Import(a) => export::run_import(&a),
         Command::Screenshots(a) => screenshots::run(&a),
         Command::ErrorTable(a) => calibrate::run_error_table(&a),
         Command::CalibrateTcp(a) => calibrate::run_calibrate_tcp(&a),
         Command::CalibrateFocus(a) => calibrate::run_calibrate_focus(&a),
+        Command::Teach(a) => teach::run_teach(&a),
+        Command::Replay(a) => teach::run_replay(&a),
+        Command::Recover(a) => teach::run_recover(&a),
     }
 }

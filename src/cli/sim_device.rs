@@ -1,0 +1,137 @@
+//! `seampilot sim-device`: the simulated controller on a pseudo-terminal.
+//! Prints `device: /dev/pts/N` on its first line (and `analyzer: /dev/pts/M`
+//! when the scenario has a beam analyzer), then serves the protocol of
+//! `docs/protocol.md` from the simulator until it is stopped.
+
+use std::io::Write as _;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use clap::Args;
+
+use crate::sim::device::{DeviceConfig, Faults, spawn_pty};
+use crate::sim::{SimCell, TimeMode};
+
+/// Arguments of `seampilot sim-device`.
+#[derive(Debug, Args)]
+pub struct SimDeviceArgs {
+    /// Scenario file, or the name of a shipped one (paper, helix).
+    #[arg(long)]
+    pub scenario: String,
+    /// A fault to inject, `KIND=VALUE`, repeatable: corrupt=P, drop=P
+    /// (probability per line), delay-ms=N, disconnect-after=N (commands),
+    /// outage-ms=N (how long the line then stays dead; 1500), estop-at-s=T,
+    /// enable-off-at-s=T, seed=N (default: the scenario's seed).
+    #[arg(long = "fault", value_name = "KIND=VALUE")]
+    pub faults: Vec<String>,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run the simulator on real time, this many times faster than the wall
+    /// clock. Without it the cell runs on virtual time: motions end at once.
+    #[arg(long)]
+    pub speed: Option<f64>,
+    /// The controller's heartbeat watchdog: motion stops after this long
+    /// without a line from the PC (ms).
+    #[arg(long, default_value_t = 500.0)]
+    pub watchdog_ms: f64,
+    /// Stop after this many seconds and print the device's counters as JSON
+    /// (default: serve until killed).
+    #[arg(long)]
+    pub max_s: Option<f64>,
+    /// Do not serve: run a fault campaign of this many seeded runs per fault
+    /// kind over ptys and print the counts (`docs/reliability.md`).
+    #[arg(long, value_name = "RUNS")]
+    pub campaign: Option<usize>,
+    /// With `--campaign`: the first seed (run i uses seed + i).
+    #[arg(long, default_value_t = 1000)]
+    pub campaign_seed: u64,
+    /// With `--campaign`: print every run as JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Run `seampilot sim-device`.
+pub fn run(args: &SimDeviceArgs) -> anyhow::Result<()> {
+    let mut scenario = super::common::load_scenario(&args.scenario)?;
+    if let Some(s) = args.seed {
+        scenario.seed = s;
+    }
+    if let Some(runs) = args.campaign {
+        return run_campaign(&scenario, runs, args.campaign_seed, args.json);
+    }
+    let faults = Faults::parse(&args.faults, scenario.seed)?;
+    let time = match args.speed {
+        Some(speed) if speed > 0.0 && speed.is_finite() => TimeMode::Real { speed },
+        Some(speed) => anyhow::bail!("--speed {speed}: must be a positive number"),
+        None => TimeMode::Virtual,
+    };
+    let sim = SimCell::new(scenario, time);
+    let cfg = DeviceConfig {
+        faults,
+        watchdog_ms: args.watchdog_ms,
+        ..DeviceConfig::default()
+    };
+    let device = spawn_pty(&sim, cfg).context("cannot open a pseudo-terminal")?;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "device: {}", device.port)?;
+    if let Some(a) = &device.analyzer_port {
+        writeln!(out, "analyzer: {a}")?;
+    }
+    out.flush()?;
+    drop(out);
+    let start = Instant::now();
+    loop {
+        std::thread::sleep(Duration::from_millis(50));
+        if device.ended().is_some() {
+            break;
+        }
+        if args
+            .max_s
+            .is_some_and(|m| start.elapsed().as_secs_f64() >= m)
+        {
+            break;
+        }
+    }
+    println!("{}", serde_json::to_string(&device.counters())?);
+    Ok(())
+}
+
+fn run_campaign(
+    scenario: &crate::sim::Scenario,
+    runs: usize,
+    seed0: u64,
+    json: bool,
+) -> anyhow::Result<()> {
+    use crate::sim::device::campaign::{FaultKind, campaign};
+    let results = campaign(scenario, &FaultKind::ALL, runs, seed0);
+    if json {
+        let all: Vec<_> = results.iter().flat_map(|(_, r)| r.iter()).collect();
+        println!("{}", serde_json::to_string_pretty(&all)?);
+        return Ok(());
+    }
+    println!(
+        "| fault | runs | struck | recovered | clear error | unclear | robot stopped | executed twice | journal intact | errors |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut ok = true;
+    for (s, _) in &results {
+        ok &= s.all_hold();
+        let errors: Vec<String> = s.errors.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            s.kind,
+            s.runs,
+            s.struck,
+            s.recovered,
+            s.clear_errors,
+            s.unclear_errors,
+            s.robot_stopped,
+            s.executed_twice,
+            s.journal_intact,
+            errors.join(", ")
+        );
+    }
+    anyhow::ensure!(ok, "some runs broke a rule (see the table)");
+    Ok(())
+}
