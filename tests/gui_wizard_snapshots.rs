@@ -39,7 +39,12 @@ fn step_illustrations() {
             illustrate::beam_waist(ui, &p, s);
         });
         ui.horizontal(|ui| {
-            illustrate::tool_file(ui, &p, egui::vec2(200.0, 120.0), "sensor-calibrated.tool.json");
+            illustrate::tool_file(
+                ui,
+                &p,
+                egui::vec2(200.0, 120.0),
+                "sensor-calibrated.tool.json",
+            );
             illustrate::laser_hazard(ui, 90.0);
         });
     });

@@ -17,6 +17,7 @@ pub mod strip_chart;
 pub mod theme;
 pub mod view3d;
 pub mod widgets;
+pub mod wizard_shots;
 
 use std::time::{Duration, Instant};
 
@@ -165,6 +166,12 @@ impl SeamPilotApp {
     /// The live state, to change (screenshots, benchmarks: injected sensor history).
     pub fn live_mut(&mut self) -> &mut LiveState {
         &mut self.live
+    }
+
+    /// The panels' state (tests: which wizard step is shown).
+    #[must_use]
+    pub fn panels(&self) -> &Panels {
+        &self.panels
     }
 
     /// The backend handle (tests).

@@ -237,11 +237,17 @@ pub fn render_all(out: &Path) -> Result<Vec<PathBuf>, ScreenshotError> {
         Ok::<(), ScreenshotError>(())
     };
     for panel in Panel::ALL {
+        if matches!(panel, Panel::TcpWizard | Panel::FocusWizard) {
+            // Rendered after their calibrations ran (below).
+            continue;
+        }
         h.state_mut().prefs_mut().panel = panel;
         shoot(&mut h, panel.slug())?;
     }
     h.state_mut().prefs_mut().panel = Panel::Pendant;
     h.state_mut().prefs_mut().theme = ThemeChoice::Dark;
     shoot(&mut h, "pendant-dark")?;
+    h.state_mut().prefs_mut().theme = ThemeChoice::Light;
+    super::wizard_shots::render(&mut h, &mut shoot)?;
     Ok(files)
 }

@@ -774,8 +774,7 @@ fn caustics_step(
     let run = phase.run();
     ui.horizontal_top(|ui| {
         let left = (ui.available_width() * 0.62).max(420.0);
-        ui.allocate_ui(vec2(left, 0.0), |ui| {
-            ui.set_width(left);
+        wizard::column(ui, left, |ui| {
             match run.and_then(|r| reports::live_caustic(&r.events)) {
                 Some((curve, fitted)) => {
                     ui.label(RichText::new(format!("Orientation {} · {fitted} caustics fitted", curve.label)).strong());
@@ -848,24 +847,30 @@ fn result_step(
         "Result",
         "The beam as the 0° caustic shows it, the calibrated laser tool, and where the focus lies in the sensor frame.",
     );
+    accept_row(ui, cx, v, accepted, todo, true);
+    ui.add_space(8.0);
     ui.horizontal_top(|ui| {
         ui.vertical(|ui| {
             ui.set_width(300.0);
             ui.label(RichText::new("Beam").strong());
-            Grid::new("focus-beam").num_columns(3).spacing([12.0, 3.0]).striped(true).show(ui, |ui| {
-                let row = |ui: &mut egui::Ui, name: &str, value: String, unit: &str| {
-                    muted(ui, &p, name);
-                    ui.label(RichText::new(value).monospace().strong());
-                    muted(ui, &p, unit);
-                    ui.end_row();
-                };
-                row(ui, "Waist d0 (D4σ)", num(v.beam.d0_um, 1), "µm");
-                row(ui, "Rayleigh length zR", num(v.beam.rayleigh_mm, 3), "mm");
-                row(ui, "Beam quality M²", num(v.beam.m2, 2), "");
-                row(ui, "Divergence Θ", num(v.beam.theta_mrad, 1), "mrad");
-                row(ui, "Focus z0", num(v.beam.z0_mm, 3), "mm");
-                row(ui, "σ of z0", num(v.beam.z0_sigma_um, 1), "µm");
-            });
+            Grid::new("focus-beam")
+                .num_columns(3)
+                .spacing([12.0, 3.0])
+                .striped(true)
+                .show(ui, |ui| {
+                    let row = |ui: &mut egui::Ui, name: &str, value: String, unit: &str| {
+                        muted(ui, &p, name);
+                        ui.label(RichText::new(value).monospace().strong());
+                        muted(ui, &p, unit);
+                        ui.end_row();
+                    };
+                    row(ui, "Waist d0 (D4σ)", num(v.beam.d0_um, 1), "µm");
+                    row(ui, "Rayleigh length zR", num(v.beam.rayleigh_mm, 3), "mm");
+                    row(ui, "Beam quality M²", num(v.beam.m2, 2), "");
+                    row(ui, "Divergence Θ", num(v.beam.theta_mrad, 1), "mrad");
+                    row(ui, "Focus z0", num(v.beam.z0_mm, 3), "mm");
+                    row(ui, "σ of z0", num(v.beam.z0_sigma_um, 1), "µm");
+                });
             illustrate::beam_waist(ui, &p, Vec2::new(300.0, 150.0));
             muted(
                 ui,
@@ -889,20 +894,25 @@ fn result_step(
                     ("Simulator truth", v.truth),
                 ],
             );
-            Grid::new("focus-um").num_columns(5).spacing([14.0, 3.0]).show(ui, |ui| {
-                ui.label("");
-                for h in ["x", "y", "z (beam)", ""] {
-                    ui.label(RichText::new(h).color(p.muted));
-                }
-                ui.end_row();
-                um_row(ui, &p, "Correction V", &v.correction_um, 1);
-                um_row(ui, &p, "Predicted σ", &v.sigma_um, 1);
-                if let Some(e) = v.error_um {
-                    um_row(ui, &p, "Error vs truth", &e, 1);
-                }
-            });
+            Grid::new("focus-um")
+                .num_columns(5)
+                .spacing([14.0, 3.0])
+                .show(ui, |ui| {
+                    ui.label("");
+                    for h in ["x", "y", "z (beam)", ""] {
+                        ui.label(RichText::new(h).color(p.muted));
+                    }
+                    ui.end_row();
+                    um_row(ui, &p, "Correction V", &v.correction_um, 1);
+                    um_row(ui, &p, "Predicted σ", &v.sigma_um, 1);
+                    if let Some(e) = v.error_um {
+                        um_row(ui, &p, "Error vs truth", &e, 1);
+                    }
+                });
             ui.add_space(6.0);
-            ui.label(RichText::new("Sensor-to-laser transform (the focus in the sensor frame)").strong());
+            ui.label(
+                RichText::new("Sensor-to-laser transform (the focus in the sensor frame)").strong(),
+            );
             tool_grid(
                 ui,
                 &p,
@@ -912,31 +922,41 @@ fn result_step(
                     ("Simulator truth", v.true_sensor_to_laser),
                 ],
             );
-            let sensor_calibrated = cx
-                .live
-                .assumed_tools
-                .is_some_and(|a| {
-                    let t = a.sensor.to_array();
-                    (0..6).any(|i| (t[i] - v.sensor_tool[i]).abs() > 1e-9)
-                });
+            let sensor_calibrated = cx.live.assumed_tools.is_some_and(|a| {
+                let t = a.sensor.to_array();
+                (0..6).any(|i| (t[i] - v.sensor_tool[i]).abs() > 1e-9)
+            });
             muted(
                 ui,
                 &p,
                 format!(
-                    "inverse(sensor tool) : laser tool — what welding depends on; with the {} sensor tool.",
-                    if sensor_calibrated { "calibrated" } else { "assumed (not calibrated)" }
+                    "inverse(sensor tool) : laser tool, with the {} sensor tool.",
+                    if sensor_calibrated {
+                        "calibrated"
+                    } else {
+                        "assumed (not calibrated)"
+                    }
                 ),
             );
             ui.add_space(4.0);
-            ui.label(RichText::new("V per iteration").strong());
-            iteration_grid(ui, &p, "focus-iterations", &v.iterations);
+            if v.iterations.len() > 1 {
+                ui.label(RichText::new("V per iteration").strong());
+                iteration_grid(ui, &p, "focus-iterations", &v.iterations);
+            } else if let Some(it) = v.iterations.first() {
+                muted(
+                    ui,
+                    &p,
+                    format!(
+                        "One estimate (iteration 1): V and σ as above, {}.",
+                        if it.settled { "settled" } else { "not settled" }
+                    ),
+                );
+            }
             for s in &v.skipped {
                 muted(ui, &p, format!("Left out (the robot cannot take it): {s}"));
             }
         });
     });
-    ui.add_space(8.0);
-    accept_row(ui, cx, v, accepted, todo, true);
 }
 
 fn accept_row(
@@ -1022,11 +1042,11 @@ fn plots_step(
         }
     });
     let c = &v.caustics[*selected];
+    let plot_h = (ui.available_height() - 80.0).clamp(260.0, 420.0);
     ui.horizontal_top(|ui| {
         let w = (ui.available_width() - 330.0).max(380.0);
-        ui.allocate_ui(vec2(w, 0.0), |ui| {
-            ui.set_width(w);
-            caustic(ui, p, "focus-caustic", &c.curve, 330.0);
+        wizard::column(ui, w, |ui| {
+            caustic(ui, p, "focus-caustic", &c.curve, plot_h);
         });
         ui.add_space(10.0);
         ui.vertical(|ui| {

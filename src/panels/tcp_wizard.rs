@@ -276,6 +276,15 @@ impl TcpWizardPanel {
     }
 }
 
+/// "Centred in 3 corrections" (or "1 correction").
+fn centred_note(steps: usize) -> String {
+    if steps == 1 {
+        "Centred in 1 correction".to_owned()
+    } else {
+        format!("Centred in {steps} corrections")
+    }
+}
+
 /// Send the calibrated tool to the cell's tool table.
 fn accept(cx: &mut PanelContext<'_>, tool: [f64; 6]) {
     let tool = Location::from_array(tool);
@@ -322,9 +331,7 @@ fn step_items(
     let center = StepItem {
         title: STEPS[1],
         note: match cphase {
-            Phase::Done(_, ProcedureOutcome::Centered(c)) => {
-                format!("Centred in {} corrections", c.steps)
-            }
+            Phase::Done(_, ProcedureOutcome::Centered(c)) => centred_note(c.steps),
             Phase::Failed(_, e) => reports::failure_title(e).into(),
             Phase::Running(_) | Phase::Starting | Phase::Awaiting(..) => "Centering…".into(),
             _ => "Optional check: the seam is in view".into(),
@@ -564,11 +571,7 @@ fn center_step(
                 }
                 Phase::Done(_, ProcedureOutcome::Centered(c)) => {
                     notice(ui, &p, Status::Good, |ui| {
-                        ui.label(
-                            RichText::new(format!("Centred in {} corrections", c.steps))
-                                .strong()
-                                .color(p.good),
-                        );
+                        ui.label(RichText::new(centred_note(c.steps)).strong().color(p.good));
                         ui.label(
                             RichText::new(format!(
                                 "ys {} mm · zs {} mm · ρs {}°",
@@ -612,8 +615,7 @@ fn measure_step(
     let active = phase.active();
     ui.horizontal_top(|ui| {
         let left = (ui.available_width() * 0.5).clamp(360.0, 520.0);
-        ui.allocate_ui(vec2(left, 0.0), |ui| {
-            ui.set_width(left);
+        wizard::column(ui, left, |ui| {
             ui.label(RichText::new("Method").strong());
             for (m, label, why) in METHODS {
                 ui.horizontal(|ui| {
@@ -771,10 +773,11 @@ fn result_step(
         "Result",
         "The correction V of the assumed TCP, its predicted σ, and the calibrated tool. Accept it into the cell, or iterate.",
     );
+    accept_row(ui, cx, v, accepted, todo, true);
+    ui.add_space(8.0);
     ui.horizontal_top(|ui| {
         let left = (ui.available_width() * 0.55).max(420.0);
-        ui.allocate_ui(vec2(left, 0.0), |ui| {
-            ui.set_width(left);
+        wizard::column(ui, left, |ui| {
             tool_grid(
                 ui,
                 &p,
@@ -833,8 +836,6 @@ fn result_step(
             illustrate::tcp_vector(ui, &p, Vec2::new(300.0, 150.0), v.correction_um);
         });
     });
-    ui.add_space(8.0);
-    accept_row(ui, cx, v, accepted, todo, true);
 }
 
 /// Accept / iterate / discard.
@@ -905,7 +906,12 @@ fn error_table(ui: &mut egui::Ui, p: &Palette, v: &TcpView) {
                 ui.label(RichText::new(h).color(p.muted));
             }
             ui.end_row();
-            for r in &v.table {
+            // A rotation that gives no component by a method has no row.
+            for r in v
+                .table
+                .iter()
+                .filter(|r| r.d_um.iter().any(Option::is_some))
+            {
                 ui.label(&r.axis);
                 ui.label(r.method);
                 ui.label(format!("{:.0}°", r.theta_deg));
@@ -954,7 +960,7 @@ fn verification_step(ui: &mut egui::Ui, p: &Palette, n: usize, v: &TcpView, todo
         ));
     });
     fig4_legend(ui, p, ver.fig.band_um);
-    let h = (ui.available_height() - 70.0).clamp(200.0, 340.0);
+    let h = (ui.available_height() - 70.0).clamp(200.0, 400.0);
     fig4(ui, p, "tcp-fig4", &ver.fig, h);
     for s in &ver.skipped {
         muted(ui, p, format!("Left out (the robot cannot take it): {s}"));

@@ -107,7 +107,7 @@ fn status_items(ui: &mut egui::Ui, cx: &mut PanelContext<'_>, bar: &Palette) {
                 // Arming the laser is a deliberate step of the focus wizard,
                 // never a generic "Confirm".
                 if ui
-                    .button("Arm the laser in the focus wizard…")
+                    .button("Arm in the wizard…")
                     .on_hover_text(req.message.as_str())
                     .clicked()
                 {

@@ -625,9 +625,16 @@ pub fn tcp_vector(ui: &mut Ui, p: &Palette, size: Vec2, v_um: [f64; 3]) -> Respo
         cv.p.info,
     );
     cv.text(
-        pos2(W - 16.0, 20.0),
-        Align2::RIGHT_CENTER,
-        "TOOL' = TOOL : trans(Vx, Vy, Vz)",
+        pos2(16.0, 20.0),
+        Align2::LEFT_CENTER,
+        "TOOL' = TOOL :",
+        10.0,
+        cv.muted(),
+    );
+    cv.text(
+        pos2(16.0, 33.0),
+        Align2::LEFT_CENTER,
+        "trans(Vx, Vy, Vz)",
         10.0,
         cv.muted(),
     );
@@ -823,16 +830,16 @@ pub fn analyzer_positioning(ui: &mut Ui, p: &Palette, size: Vec2) -> Response {
         cv.plate_fill(),
         cv.p.workpiece,
     );
-    cv.dashed(&[pos2(40.0, plane), pos2(260.0, plane)], 1.3, cv.p.info);
+    cv.dashed(&[pos2(40.0, plane), pos2(224.0, plane)], 1.3, cv.p.info);
     cv.text(
-        pos2(262.0, plane),
+        pos2(228.0, plane),
         Align2::LEFT_CENTER,
         "measurement",
         10.0,
         cv.p.info,
     );
     cv.text(
-        pos2(262.0, plane + 12.0),
+        pos2(228.0, plane + 12.0),
         Align2::LEFT_CENTER,
         "plane",
         10.0,
@@ -857,13 +864,15 @@ pub fn analyzer_positioning(ui: &mut Ui, p: &Palette, size: Vec2) -> Response {
         cv.p.strong,
     );
     cv.arrow(pos2(236.0, 40.0), pos2(236.0, 100.0), 1.5, cv.p.axes[2]);
-    cv.text(
-        pos2(244.0, 70.0),
-        Align2::LEFT_CENTER,
-        "beam normal to the plane",
-        10.0,
-        cv.p.axes[2],
-    );
+    for (k, line) in ["beam normal", "to the plane"].iter().enumerate() {
+        cv.text(
+            pos2(244.0, 64.0 + 12.0 * k as f32),
+            Align2::LEFT_CENTER,
+            line,
+            10.0,
+            cv.p.axes[2],
+        );
+    }
     r
 }
 
@@ -944,20 +953,24 @@ pub fn caustic_scan(
         11.0,
         cv.p.axes[2],
     );
-    cv.text(
-        pos2(210.0, 88.0),
-        Align2::LEFT_CENTER,
-        &format!("{n} planes, one pulse each"),
-        10.0,
-        cv.muted(),
-    );
-    cv.text(
-        pos2(210.0, 104.0),
-        Align2::LEFT_CENTER,
-        "D4σ diameter per plane",
-        10.0,
-        cv.muted(),
-    );
+    let planes = format!("{n} planes,");
+    for (k, line) in [
+        planes.as_str(),
+        "one pulse each,",
+        "a D4σ diameter",
+        "per plane",
+    ]
+    .iter()
+    .enumerate()
+    {
+        cv.text(
+            pos2(210.0, 88.0 + 12.0 * k as f32),
+            Align2::LEFT_CENTER,
+            line,
+            10.0,
+            cv.muted(),
+        );
+    }
     r
 }
 

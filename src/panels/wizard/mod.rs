@@ -343,6 +343,19 @@ pub fn frame(
     clicked
 }
 
+/// A top-down column `width` wide (inside a row: text wraps in it).
+pub fn column<R>(ui: &mut Ui, width: f32, add_contents: impl FnOnce(&mut Ui) -> R) -> R {
+    ui.allocate_ui_with_layout(
+        vec2(width, 0.0),
+        egui::Layout::top_down(egui::Align::Min),
+        |ui| {
+            ui.set_width(width);
+            add_contents(ui)
+        },
+    )
+    .inner
+}
+
 /// A step's heading: its number, its title and a one-line instruction.
 pub fn step_header(ui: &mut Ui, p: &Palette, n: usize, title: &str, instruction: &str) {
     ui.horizontal(|ui| {

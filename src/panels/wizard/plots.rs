@@ -9,8 +9,8 @@
 
 use egui::{Color32, Sense, Stroke, Ui, Vec2, vec2};
 use egui_plot::{
-    Corner, FilledArea, GridInput, Legend, Line, LineStyle, MarkerShape, Plot, PlotPoints, Points,
-    Span, VLine, uniform_grid_spacer,
+    FilledArea, GridInput, Line, LineStyle, MarkerShape, Plot, PlotPoints, Points, Span, VLine,
+    uniform_grid_spacer,
 };
 
 use crate::app::theme::Palette;
@@ -61,7 +61,15 @@ fn nice_steps(g: &GridInput, label_px: f64) -> [f64; 3] {
         .map(|m| m * decade)
         .find(|&s| s >= want)
         .unwrap_or(10.0 * decade);
-    [large / 10.0, large / 2.0, large]
+    // Labelled medium steps stay on the 1-2-5 series: a large step of 5
+    // is split into 1s, not 2.5s (which would print rounded).
+    let mantissa = (large / decade).round();
+    let medium = if (mantissa - 5.0).abs() < 1e-9 {
+        large / 5.0
+    } else {
+        large / 2.0
+    };
+    [large / 10.0, medium, large]
 }
 
 /// A plot with the wizards' common settings: fixed, no interaction.
@@ -237,8 +245,49 @@ pub struct CausticCurve {
     pub fit: Option<CurveFit>,
 }
 
-/// The caustic plot: measured diameters, the fitted hyperbola, z0 and ±zR.
+/// The caustic's legend, drawn as a row above the plot (a legend inside
+/// would hide measured planes): the markers, the fit, z0 and the ±zR band.
+fn caustic_legend(ui: &mut Ui, p: &Palette, fit: Option<&CurveFit>) {
+    ui.horizontal(|ui| {
+        let (rect, _) = ui.allocate_exact_size(Vec2::splat(14.0), Sense::hover());
+        ui.painter().circle_filled(rect.center(), 4.0, p.series[0]);
+        ui.label("measured");
+        let Some(f) = fit else {
+            return;
+        };
+        ui.add_space(8.0);
+        let (rect, _) = ui.allocate_exact_size(vec2(22.0, 14.0), Sense::hover());
+        ui.painter()
+            .hline(rect.x_range(), rect.center().y, Stroke::new(2.0, p.fault));
+        ui.label(format!(
+            "fit: d0 = {:.0} µm, zR = {:.2} mm",
+            f.d0_um,
+            f.rayleigh_scan_mm()
+        ));
+        ui.add_space(8.0);
+        let (rect, _) = ui.allocate_exact_size(vec2(14.0, 14.0), Sense::hover());
+        let x = rect.center().x;
+        for k in 0..3 {
+            let y0 = rect.top() + 5.0 * k as f32;
+            ui.painter().vline(
+                x,
+                y0..=(y0 + 3.0).min(rect.bottom()),
+                Stroke::new(1.5, p.info),
+            );
+        }
+        ui.label(format!("z0 = {:.3} mm", f.z0_mm));
+        ui.add_space(8.0);
+        let (rect, _) = ui.allocate_exact_size(vec2(22.0, 12.0), Sense::hover());
+        ui.painter()
+            .rect_filled(rect, 2.0, p.info.gamma_multiply(0.16));
+        ui.label("z0 ± zR");
+    });
+}
+
+/// The caustic plot: measured diameters, the fitted hyperbola, z0 and ±zR,
+/// with its legend above; `height` is the plot's.
 pub fn caustic(ui: &mut Ui, p: &Palette, id: &str, curve: &CausticCurve, height: f32) {
+    caustic_legend(ui, p, curve.fit.as_ref());
     let (mut x0, mut x1) = curve
         .points
         .iter()
@@ -269,7 +318,6 @@ pub fn caustic(ui: &mut Ui, p: &Palette, id: &str, curve: &CausticCurve, height:
     still_plot(id, height)
         .x_axis_label("z of the commanded focus (mm)")
         .y_axis_label("D4σ diameter (µm)")
-        .legend(Legend::default().position(Corner::RightTop))
         .show(ui, move |pu| {
             pu.set_plot_bounds_x(x0..=x1);
             pu.set_plot_bounds_y(0.0..=d_max * 1.12);
