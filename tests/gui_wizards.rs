@@ -275,7 +275,7 @@ fn the_focus_wizard_calibrates_through_a_deliberate_arming_step() {
     }
     h.step();
     click(&mut h, &arm);
-    run_until(&mut h, Duration::from_secs(60), "the calibration", |a| {
+    run_until(&mut h, Duration::from_mins(1), "the calibration", |a| {
         finished(a, focus_wizard::PROCEDURE)
     });
     h.step();

@@ -26,7 +26,7 @@ fn wait(
     what: &str,
     done: impl Fn(&SeamPilotApp) -> bool,
 ) -> Result<(), ScreenshotError> {
-    let end = Instant::now() + Duration::from_secs(60);
+    let end = Instant::now() + Duration::from_mins(1);
     loop {
         h.step();
         if done(h.state()) {
@@ -71,8 +71,9 @@ fn click(h: &mut App, label: &str) -> Result<(), ScreenshotError> {
 }
 
 /// Run both calibrations through their wizards and render
-/// `tcp-wizard.png` (the result), `tcp-verification.png` (Fig. 4),
-/// `focus-arm.png` (the arming step), `focus-wizard.png` (the result with
+/// `tcp-position.png` (step 1 at the seam), `tcp-wizard.png` (the result), `tcp-verification.png` (Fig. 4),
+/// `focus-position.png` (step 1 at the analyzer), `focus-arm.png` (the
+/// arming step), `focus-wizard.png` (the result with
 /// the sensor-to-laser transform) and `focus-caustic.png`.
 ///
 /// # Errors
@@ -93,6 +94,7 @@ pub fn render(
     h.run_steps(2);
     click(h, "Go to the calibration seam")?;
     wait(h, "the move to the seam", idle)?;
+    shoot(h, "tcp-position")?;
     click(h, "Next: center on seam")?;
     click(h, "Center on seam")?;
     wait(h, "center on seam", |a| {
@@ -117,6 +119,7 @@ pub fn render(
     h.run_steps(2);
     click(h, "Go to the beam analyzer")?;
     wait(h, "the move to the analyzer", idle)?;
+    shoot(h, "focus-position")?;
     click(h, "Start focus calibration")?;
     wait(h, "the position question", |a| {
         awaiting(a, ConfirmKind::Positioned)

@@ -481,7 +481,7 @@ fn position_step(
         ui.add_space(10.0);
         ui.vertical(|ui| {
             ui.label(RichText::new("Do this").strong());
-            ui.label("1. Jog the sensor over the seam on the Pendant, about 0 mm above the plates' surface (zs ≈ 0),");
+            ui.label("1. Jog the sensor over the seam on the Pendant until it reads ys ≈ 0 and zs ≈ 0,");
             ui.label("    or let the robot go to the calibration start of this cell:");
             let can = cx.live.can_jog().is_ok() && start.is_some();
             ui.horizontal(|ui| {
