@@ -420,3 +420,82 @@ fn stop_halts_a_calibration_mid_motion() {
     h.get_by_label("Stopped by the operator (STOP)");
     h.get_by_role_and_label(Role::Button, "Try again");
 }
+
+#[test]
+fn stop_during_the_caustics_switches_the_laser_off_and_halts_the_robot() {
+    // Real time (4× fast), so that the wizard draws the caustics step while
+    // the scan runs, before the first pulse and after.
+    let mut h = connected(TimeMode::Real { speed: 4.0 });
+    click(&mut h, "Laser focus");
+    click(&mut h, "Go to the beam analyzer");
+    run_until(&mut h, Duration::from_secs(30), "at the analyzer", |a| {
+        a.backend().pending_commands() == 0 && !a.live().busy()
+    });
+    settle(&mut h);
+    click(&mut h, "Start focus calibration");
+    run_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the position question",
+        |a| awaiting(a, ConfirmKind::Positioned),
+    );
+    h.step();
+    click(&mut h, "Yes, the focus is over the analyzer");
+    run_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the arming question",
+        |a| awaiting(a, ConfirmKind::ArmLaser),
+    );
+    h.step();
+    for c in CHECKS {
+        h.get_by_label(c).click();
+        h.step();
+    }
+    h.step();
+    click(
+        &mut h,
+        &format!("{ARM_LABEL} at {:.0} W", FocusParams::default().power_w),
+    );
+    let sim = h
+        .state()
+        .live()
+        .connection()
+        .and_then(|c| c.sim.clone())
+        .expect("simulated");
+    run_until(&mut h, Duration::from_secs(30), "a few pulses", |_| {
+        sim.world().laser.pulses >= 3
+    });
+    h.step();
+    assert_eq!(focus_shown(&h), 2, "the wizard follows the scan");
+    h.get_by_label("LASER ARMED");
+    click(&mut h, "STOP");
+    run_until(&mut h, Duration::from_secs(10), "the run to end", |a| {
+        finished(a, focus_wizard::PROCEDURE)
+    });
+    let result = h
+        .state()
+        .live()
+        .procedure
+        .as_ref()
+        .and_then(|p| p.result.as_ref())
+        .map(|r| r.as_ref().map(|_| ()).map_err(Clone::clone));
+    assert!(
+        matches!(result, Some(Err(ProcedureError::Stopped))),
+        "{result:?}"
+    );
+    let pulses = {
+        let w = sim.world();
+        assert!(!w.laser.armed, "the laser is disarmed");
+        assert!(w.stops >= 1, "the robot got a STOP");
+        assert!(!w.status.moving, "the robot is halted");
+        w.laser.pulses
+    };
+    for _ in 0..20 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(sim.world().laser.pulses, pulses, "no pulse after STOP");
+    h.get_by_label("Stopped by the operator (STOP)");
+    assert!(h.query_by_label("LASER ARMED").is_none());
+}

@@ -214,6 +214,7 @@ impl FocusWizardPanel {
                 *accepted,
                 saved.as_deref(),
                 start.as_ref(),
+                *power_w,
             );
             let s = (*shown).min(STEPS.len() - 1);
             let clicked = wizard::frame(ui, &p, "Laser-focus calibration", &items, s, |ui| {
@@ -344,6 +345,7 @@ fn step_items(
     accepted: Option<[f64; 6]>,
     saved: Option<&str>,
     start: Option<&Location>,
+    power_w: f64,
 ) -> Vec<StepItem> {
     let done = view.is_some();
     let step = reached(phase);
@@ -375,7 +377,8 @@ fn step_items(
             }
             _ if declined_arm => "Declined: the laser did not fire".into(),
             _ if done || step >= 3 => {
-                format!("Armed at {:.0} W", view.map_or(0.0, |v| v.power_w).max(0.0))
+                // While running the power cannot be changed: the wizard's is the run's.
+                format!("Armed at {:.0} W", view.map_or(power_w, |v| v.power_w))
             }
             _ => "A deliberate confirmation".into(),
         },
@@ -777,7 +780,11 @@ fn caustics_step(
         wizard::column(ui, left, |ui| {
             match run.and_then(|r| reports::live_caustic(&r.events)) {
                 Some((curve, fitted)) => {
-                    ui.label(RichText::new(format!("Orientation {} · {fitted} caustics fitted", curve.label)).strong());
+                    ui.label(RichText::new(format!(
+                        "Orientation {} · {fitted} caustic{} fitted",
+                        curve.label,
+                        if fitted == 1 { "" } else { "s" }
+                    )).strong());
                     caustic(ui, &p, "focus-live-caustic", &curve, 280.0);
                     muted(ui, &p, "Raw D4σ diameters as the analyzer gives them; the result shows them corrected for a tilted beam.");
                 }
@@ -803,7 +810,7 @@ fn caustics_step(
                     .filter(|e| matches!(e, crate::backend::procedure::ProcedureEvent::Caustic { .. }))
                     .count()
             });
-            illustrate::caustic_scan(ui, &p, Vec2::new(320.0, 180.0), 17, (planes > 0).then_some((planes - 1) % 17));
+            illustrate::caustic_scan(ui, &p, Vec2::new(320.0, 180.0), 17, planes.checked_sub(1).map(|i| i % 17));
             if planes > 0 {
                 muted(ui, &p, format!("{planes} pulses so far"));
             }
