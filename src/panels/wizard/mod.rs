@@ -594,6 +594,20 @@ mod tests {
     #[test]
     fn a_tracker_follows_its_own_run_and_keeps_it_when_another_starts() {
         let mut live = LiveState::new(TimeSource::Fixed { start_unix_s: 0.0 });
+        // A start is only pending while a cell is open.
+        live.link =
+            crate::app::live::Link::Connected(Box::new(crate::backend::thread::Connection {
+                mode: crate::backend::cell::CellMode::Simulator {
+                    scenario: "paper".into(),
+                },
+                layout: crate::backend::cell::CellLayout::default(),
+                tools: crate::backend::cell::CellTools {
+                    sensor: Location::translation(0.0, 0.0, 250.0),
+                    laser: Location::translation(0.0, 60.0, 300.0),
+                },
+                scenario: None,
+                sim: None,
+            }));
         let mut t = RunTracker::new("sensor TCP calibration");
         assert!(matches!(t.phase(&live), Phase::Idle));
         // An older run of the same name is not this start's.
