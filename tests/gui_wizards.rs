@@ -17,6 +17,7 @@ use seampilot::backend::cell::ToolKind;
 use seampilot::backend::focus::FocusParams;
 use seampilot::backend::procedure::{ConfirmKind, ProcedureError};
 use seampilot::backend::thread::ProcedureOutcome;
+use seampilot::files::tool::ToolFile;
 use seampilot::geometry::Location;
 use seampilot::panels::focus_wizard::{self, ARM_LABEL, CHECKS};
 use seampilot::panels::tcp_wizard;
@@ -89,6 +90,13 @@ fn click(h: &mut App, label: &str) {
     h.get_by_role_and_label(Role::Button, label).click();
     h.step();
     h.step();
+}
+
+fn record_assumed(f: &ToolFile) -> [f64; 6] {
+    f.calibration
+        .as_ref()
+        .expect("a calibration record")
+        .assumed
 }
 
 fn tcp_shown(h: &App) -> usize {
@@ -219,6 +227,25 @@ fn the_sensor_tcp_wizard_finds_the_simulators_true_tool() {
     click(&mut h, "Next: accept and save");
     assert_eq!(tcp_shown(&h), 5);
     h.get_by_role_and_label(Role::Button, "Save tool file…");
+    // The operator's choice in the save dialog, answered without opening it.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("sensor-calibrated.tool.json");
+    h.state_mut()
+        .dialogs_mut()
+        .answer(tcp_wizard::SAVE_DIALOG, path.clone());
+    h.step();
+    h.step();
+    let saved = ToolFile::load(&path).expect("the tool file was written");
+    assert_eq!(saved.kind, Some(ToolKind::Sensor));
+    for i in 0..6 {
+        // Through JSON: within a rounding of the last digit.
+        assert!((saved.trans[i] - report.calibrated_tool[i]).abs() < 1e-9);
+        assert!((record_assumed(&saved)[i] - assumed.to_array()[i]).abs() < 1e-9);
+    }
+    let record = saved.calibration.expect("its calibration record");
+    assert_eq!(record.method, "sensor-tcp/best");
+    assert!(record.date.starts_with("2026-12-14T09:"), "{}", record.date);
+    h.get_by_label(&format!("Saved {}", path.display()));
     // The stepper takes the operator back to any done step.
     click(&mut h, &step_label(4, tcp_wizard::STEPS[3]));
     assert_eq!(tcp_shown(&h), 3);

@@ -85,6 +85,13 @@ impl Dialogs {
         }
     }
 
+    /// Answer for `purpose` as if the operator had picked `path` in its
+    /// dialog, without opening one (tests: no dialog may open in a test).
+    pub fn answer(&mut self, purpose: &'static str, path: PathBuf) {
+        self.pending = None;
+        self.chosen = Some((purpose, path));
+    }
+
     /// The path chosen for `purpose`, once.
     pub fn take(&mut self, purpose: &'static str) -> Option<PathBuf> {
         if self.chosen.as_ref().is_some_and(|(p, _)| *p == purpose) {

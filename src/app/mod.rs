@@ -174,6 +174,11 @@ impl SeamPilotApp {
         &self.panels
     }
 
+    /// The file dialogs (tests answer one without opening it).
+    pub fn dialogs_mut(&mut self) -> &mut Dialogs {
+        &mut self.dialogs
+    }
+
     /// The backend handle (tests).
     #[must_use]
     pub fn backend(&self) -> &Backend {

@@ -35,7 +35,7 @@ use crate::geometry::Location;
 /// The procedure's name (`ProcedureRequest::CalibrateFocus(..).name()`).
 pub const PROCEDURE: &str = "laser-focus calibration";
 /// The save dialog's purpose.
-const SAVE_DIALOG: &str = "focus-wizard.save";
+pub const SAVE_DIALOG: &str = "focus-wizard.save";
 /// The label of the button that arms the laser.
 pub const ARM_LABEL: &str = "Arm the laser";
 /// The label of the button that declines arming.

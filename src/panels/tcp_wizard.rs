@@ -36,7 +36,7 @@ pub const PROCEDURE: &str = "sensor TCP calibration";
 /// The name of center on seam.
 const CENTER: &str = "center on seam";
 /// The save dialog's purpose.
-const SAVE_DIALOG: &str = "tcp-wizard.save";
+pub const SAVE_DIALOG: &str = "tcp-wizard.save";
 
 /// The steps' titles.
 pub const STEPS: [&str; 6] = [
