@@ -16,6 +16,7 @@ use seampilot::app::{AppOptions, SeamPilotApp};
 use seampilot::backend::cell::ToolKind;
 use seampilot::backend::focus::FocusParams;
 use seampilot::backend::procedure::{ConfirmKind, ProcedureError};
+use seampilot::backend::tcp::TcpMethod;
 use seampilot::backend::thread::ProcedureOutcome;
 use seampilot::files::tool::ToolFile;
 use seampilot::geometry::Location;
@@ -249,6 +250,66 @@ fn the_sensor_tcp_wizard_finds_the_simulators_true_tool() {
     // The stepper takes the operator back to any done step.
     click(&mut h, &step_label(4, tcp_wizard::STEPS[3]));
     assert_eq!(tcp_shown(&h), 3);
+}
+
+#[test]
+fn the_paper_method_is_chosen_in_the_wizard_and_iterates() {
+    let mut h = connected(TimeMode::Virtual);
+    click(&mut h, "Sensor TCP");
+    click(&mut h, "Go to the calibration seam");
+    settle(&mut h);
+    click(&mut h, "Skip to measure");
+    click(&mut h, tcp_wizard::METHODS[1].1);
+    click(&mut h, "Start calibration");
+    run_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the position question",
+        |a| awaiting(a, ConfirmKind::Positioned),
+    );
+    h.step();
+    click(&mut h, "Yes, the sensor is over the seam");
+    run_until(&mut h, Duration::from_secs(30), "the calibration", |a| {
+        finished(a, tcp_wizard::PROCEDURE)
+    });
+    h.step();
+    h.step();
+    let report = {
+        let run = h.state().live().procedure.as_ref().expect("run");
+        match run.result.as_ref().expect("finished") {
+            Ok(o) => match &**o {
+                ProcedureOutcome::Tcp(r) => r.clone(),
+                other => panic!("unexpected outcome {other:?}"),
+            },
+            Err(e) => panic!("the calibration failed: {e}"),
+        }
+    };
+    assert_eq!(
+        report.method,
+        TcpMethod::Paper,
+        "the wizard's choice reached the procedure"
+    );
+    assert!(report.paper.is_some() && report.best.is_none());
+    assert_eq!(tcp_shown(&h), 3);
+    // One row per iteration in the "V per iteration" table.
+    assert!(!report.iterations.is_empty());
+    for it in &report.iterations {
+        let vx = format!("{:.1}", it.v_um[0]);
+        assert!(
+            h.query_all_by_label(&vx).next().is_some(),
+            "iteration {}: Vx {vx} is shown",
+            it.index
+        );
+    }
+    let truth = report.true_tool.expect("the simulator's truth");
+    for i in 0..3 {
+        let err_um = (report.calibrated_tool[i] - truth[i]).abs() * 1e3;
+        let bound_um = (4.0 * report.predicted_sigma_um[i]).max(20.0);
+        assert!(
+            err_um < bound_um,
+            "axis {i}: {err_um:.1} µm off the truth (bound {bound_um:.1} µm)"
+        );
+    }
 }
 
 #[test]
