@@ -74,7 +74,8 @@ fn click(h: &mut App, label: &str) -> Result<(), ScreenshotError> {
 /// `tcp-position.png` (step 1 at the seam), `tcp-wizard.png` (the result), `tcp-verification.png` (Fig. 4),
 /// `focus-position.png` (step 1 at the analyzer), `focus-arm.png` (the
 /// arming step), `focus-wizard.png` (the result with
-/// the sensor-to-laser transform) and `focus-caustic.png`.
+/// the sensor-to-laser transform), `focus-caustic.png`, and
+/// `tools-calibrated.png` (the tools panel after both were accepted).
 ///
 /// # Errors
 /// A step did not settle, a button is missing, rendering or writing failed.
@@ -146,5 +147,9 @@ pub fn render(
     shoot(h, "focus-wizard")?;
     click(h, &step_label(5, focus_wizard::STEPS[4]))?;
     shoot(h, "focus-caustic")?;
+    // The tools panel with both calibrated tools accepted.
+    h.state_mut().prefs_mut().panel = Panel::Tools;
+    h.run_steps(2);
+    shoot(h, "tools-calibrated")?;
     Ok(())
 }

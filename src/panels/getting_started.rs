@@ -72,7 +72,11 @@ impl GettingStarted {
                         if i > 0 {
                             ui.label(RichText::new("›").color(p.muted).size(16.0));
                         }
-                        number(ui, &p, i + 1, step.panel.is_some());
+                        if calibrated(cx.live, i) {
+                            tick(ui, &p);
+                        } else {
+                            number(ui, &p, i + 1, step.panel.is_some());
+                        }
                         let r = match step.panel {
                             Some(panel) => {
                                 let r = ui.link(RichText::new(step.title).strong());
@@ -98,6 +102,33 @@ impl GettingStarted {
                 });
             });
     }
+}
+
+/// Is step `i` a calibration whose tool in the cell is no longer the
+/// assumed one (accepted from its wizard, or set on the Tools panel)?
+fn calibrated(live: &crate::app::live::LiveState, i: usize) -> bool {
+    let (Some(assumed), Some(s)) = (live.assumed_tools.as_ref(), live.snapshot.as_ref()) else {
+        return false;
+    };
+    let differs = |a: &crate::geometry::Location, b: &crate::geometry::Location| {
+        a.distance_mm(b) > 1e-6 || a.angle_to_deg(b) > 1e-6
+    };
+    match i {
+        0 => differs(&assumed.sensor, &s.tools.sensor),
+        1 => differs(&assumed.laser, &s.tools.laser),
+        _ => false,
+    }
+}
+
+/// A done step: a tick in a green circle.
+fn tick(ui: &mut egui::Ui, p: &crate::app::theme::Palette) {
+    let (rect, _) = ui.allocate_exact_size(Vec2::splat(20.0), Sense::hover());
+    let painter = ui.painter();
+    let c = rect.center();
+    painter.circle_filled(c, 9.5, p.good);
+    let s = Stroke::new(2.0, egui::Color32::WHITE);
+    painter.line_segment([c + egui::vec2(-4.5, 0.5), c + egui::vec2(-1.2, 3.8)], s);
+    painter.line_segment([c + egui::vec2(-1.2, 3.8), c + egui::vec2(4.5, -3.2)], s);
 }
 
 /// A step number in a circle, filled when the step can be opened.
