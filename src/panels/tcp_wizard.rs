@@ -481,7 +481,7 @@ fn position_step(
         ui.add_space(10.0);
         ui.vertical(|ui| {
             ui.label(RichText::new("Do this").strong());
-            ui.label("1. Jog the sensor over the seam on the Pendant until it reads ys ≈ 0 and zs ≈ 0,");
+            ui.label("1. Jog the sensor over the seam on the Pendant (ys ≈ 0, zs ≈ 0),");
             ui.label("    or let the robot go to the calibration start of this cell:");
             let can = cx.live.can_jog().is_ok() && start.is_some();
             ui.horizontal(|ui| {
@@ -734,7 +734,7 @@ fn progress(ui: &mut egui::Ui, p: &Palette, phase: &Phase<'_>) {
     let angles = o.as_ref().map_or([0.0; 3], |o| o.angles_deg);
     illustrate::rotation(ui, p, Vec2::new(380.0, 200.0), angles);
     if let Some(o) = o {
-        ui.label(RichText::new(format!("Now: {}", o.label)).strong());
+        ui.label(RichText::new(format!("Last measured: {}", o.label)).strong());
         ui.label(
             RichText::new(format!(
                 "about xs {:+.1}° · ys {:+.1}° · zs {:+.1}°",
