@@ -216,6 +216,9 @@ fn the_sensor_tcp_wizard_finds_the_simulators_true_tool() {
         "{after_um:.0} µm after vs {before_um:.0} µm before"
     );
     h.get_by_label("Accepted: the cell's sensor tool");
+    // The getting-started strip ticks the step off.
+    h.get_by_label("Calibrate sensor TCP: done");
+    assert!(h.query_by_label("Calibrate laser focus: done").is_none());
     // The verification like Fig. 4, then the save step.
     let verification = report.verification.as_ref().expect("verification run");
     click(&mut h, "Next: verification");
@@ -586,4 +589,61 @@ fn stop_during_the_caustics_switches_the_laser_off_and_halts_the_robot() {
     assert_eq!(sim.world().laser.pulses, pulses, "no pulse after STOP");
     h.get_by_label("Stopped by the operator (STOP)");
     assert!(h.query_by_label("LASER ARMED").is_none());
+}
+
+#[test]
+fn declining_to_arm_ends_the_focus_calibration_without_a_pulse() {
+    let mut h = connected(TimeMode::Virtual);
+    click(&mut h, "Laser focus");
+    click(&mut h, "Go to the beam analyzer");
+    settle(&mut h);
+    click(&mut h, "Start focus calibration");
+    run_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the position question",
+        |a| awaiting(a, ConfirmKind::Positioned),
+    );
+    h.step();
+    click(&mut h, "Yes, the focus is over the analyzer");
+    run_until(
+        &mut h,
+        Duration::from_secs(20),
+        "the arming question",
+        |a| awaiting(a, ConfirmKind::ArmLaser),
+    );
+    h.step();
+    click(&mut h, focus_wizard::DECLINE_LABEL);
+    run_until(&mut h, Duration::from_secs(20), "the run to end", |a| {
+        finished(a, focus_wizard::PROCEDURE)
+    });
+    h.step();
+    h.step();
+    let declined = h
+        .state()
+        .live()
+        .procedure
+        .as_ref()
+        .and_then(|p| p.result.as_ref())
+        .is_some_and(|r| matches!(r, Err(ProcedureError::Declined(_))));
+    assert!(declined, "the run ends as declined");
+    let sim = h
+        .state()
+        .live()
+        .connection()
+        .and_then(|c| c.sim.clone())
+        .expect("simulated");
+    assert_eq!(sim.world().laser.pulses, 0, "the laser never fired");
+    assert!(!sim.world().laser.armed);
+    assert_eq!(focus_shown(&h), 1, "the wizard stays at the arming step");
+    h.get_by_label("Arming was declined: the laser never fired. Start again from step 1.");
+    // The laser tool is unchanged.
+    let assumed = h
+        .state()
+        .live()
+        .assumed_tools
+        .as_ref()
+        .expect("tools")
+        .laser;
+    assert!(tool(h.state(), ToolKind::Laser).distance_mm(&assumed) < 1e-12);
 }

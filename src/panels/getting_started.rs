@@ -73,7 +73,7 @@ impl GettingStarted {
                             ui.label(RichText::new("›").color(p.muted).size(16.0));
                         }
                         if calibrated(cx.live, i) {
-                            tick(ui, &p);
+                            tick(ui, &p, step.title);
                         } else {
                             number(ui, &p, i + 1, step.panel.is_some());
                         }
@@ -120,9 +120,13 @@ fn calibrated(live: &crate::app::live::LiveState, i: usize) -> bool {
     }
 }
 
-/// A done step: a tick in a green circle.
-fn tick(ui: &mut egui::Ui, p: &crate::app::theme::Palette) {
-    let (rect, _) = ui.allocate_exact_size(Vec2::splat(20.0), Sense::hover());
+/// A done step: a tick in a green circle (named "TITLE: done").
+fn tick(ui: &mut egui::Ui, p: &crate::app::theme::Palette, title: &str) {
+    let (rect, response) = ui.allocate_exact_size(Vec2::splat(20.0), Sense::hover());
+    let name = format!("{title}: done");
+    response.widget_info(move || {
+        egui::WidgetInfo::labeled(egui::accesskit::Role::Image, true, name.clone())
+    });
     let painter = ui.painter();
     let c = rect.center();
     painter.circle_filled(c, 9.5, p.good);
