@@ -609,7 +609,7 @@ impl Worker {
                     Level::Info,
                     format!("connected to the controller on {what}"),
                 );
-                self.attach(cell, None);
+                self.attach(cell, None, None);
             }
             Err(e) => self.out.send(Event::Disconnected {
                 reason: Some(format!("cannot connect to the controller on {what}: {e}")),
