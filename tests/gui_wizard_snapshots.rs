@@ -161,8 +161,8 @@ fn caustic_plot_with_its_fit() {
         fit: Some(fit),
     };
     let p = Palette::of(ThemeChoice::Light);
-    let mut h = harness([520.0, 280.0], move |ui| {
-        plots::caustic(ui, &p, "caustic", &curve, 260.0);
+    let mut h = harness([640.0, 300.0], move |ui| {
+        plots::caustic(ui, &p, "caustic", &curve, 250.0);
     });
     h.run();
     h.snapshot("wizard_caustic");

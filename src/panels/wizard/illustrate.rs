@@ -399,23 +399,23 @@ pub fn center_on_seam(ui: &mut Ui, p: &Palette, size: Vec2) -> Response {
     let emitter = sensor_body(&cv, tcp, 56.0, 0.0, false);
     sheet_fan(&cv, emitter, tcp, 38.0);
     cv.dot(tcp, 3.0, cv.p.strong);
-    cv.arrow(pos2(236.0, 66.0), pos2(196.0, 66.0), 1.6, cv.p.info);
+    cv.arrow(pos2(226.0, 118.0), pos2(184.0, 118.0), 1.6, cv.p.info);
     cv.text(
-        pos2(240.0, 66.0),
+        pos2(70.0, 52.0),
         Align2::LEFT_CENTER,
         "ys = 0",
         11.0,
         cv.p.info,
     );
     cv.text(
-        pos2(240.0, 82.0),
+        pos2(70.0, 66.0),
         Align2::LEFT_CENTER,
         "zs = 0",
         11.0,
         cv.p.info,
     );
     cv.text(
-        pos2(240.0, 98.0),
+        pos2(70.0, 80.0),
         Align2::LEFT_CENTER,
         "ρs = 0",
         11.0,
