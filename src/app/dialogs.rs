@@ -85,9 +85,10 @@ impl Dialogs {
         }
     }
 
-    /// Answer a dialog for `purpose` as if the operator had chosen `path`
-    /// (tests and scripted renders: no dialog opens).
+    /// Answer for `purpose` as if the operator had picked `path` in its
+    /// dialog, without opening one (tests: no dialog may open in a test).
     pub fn answer(&mut self, purpose: &'static str, path: PathBuf) {
+        self.pending = None;
         self.chosen = Some((purpose, path));
     }
 

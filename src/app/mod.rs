@@ -17,6 +17,7 @@ pub mod strip_chart;
 pub mod theme;
 pub mod view3d;
 pub mod widgets;
+pub mod wizard_shots;
 
 use std::time::{Duration, Instant};
 

@@ -237,8 +237,11 @@ pub fn render_all(out: &Path) -> Result<Vec<PathBuf>, ScreenshotError> {
         Ok::<(), ScreenshotError>(())
     };
     for panel in Panel::ALL {
-        if matches!(panel, Panel::Teach | Panel::Replay) {
-            // Rendered after a real teach and replay, below.
+        if matches!(
+            panel,
+            Panel::TcpWizard | Panel::FocusWizard | Panel::Teach | Panel::Replay
+        ) {
+            // Rendered after their real calibrations, teach and replay (below).
             continue;
         }
         h.state_mut().prefs_mut().panel = panel;
@@ -248,6 +251,7 @@ pub fn render_all(out: &Path) -> Result<Vec<PathBuf>, ScreenshotError> {
     h.state_mut().prefs_mut().theme = ThemeChoice::Dark;
     shoot(&mut h, "pendant-dark")?;
     h.state_mut().prefs_mut().theme = ThemeChoice::Light;
+    super::wizard_shots::render(&mut h, &mut shoot)?;
     teach_and_replay(&mut h, out, &mut shoot)?;
     Ok(files)
 }

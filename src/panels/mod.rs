@@ -7,6 +7,7 @@
 //! must name it (its title, its place in the navigation, its `ui` call).
 
 pub mod connection;
+pub mod focus_wizard;
 pub mod getting_started;
 pub mod log;
 pub mod nav;
@@ -14,9 +15,11 @@ pub mod path_plots;
 pub mod pendant;
 pub mod replay;
 pub mod status_strip;
+pub mod tcp_wizard;
 pub mod teach;
 pub mod tools;
 pub mod top_bar;
+pub mod wizard;
 
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +37,10 @@ pub enum Panel {
     /// Jog, move, watch the sensor.
     #[default]
     Pendant,
+    /// The sensor TCP calibration wizard.
+    TcpWizard,
+    /// The laser-focus calibration wizard.
+    FocusWizard,
     /// Teach the seam (paper §4, Fig. 6a).
     Teach,
     /// Replay and verify a taught path (Fig. 6b).
@@ -46,9 +53,11 @@ pub enum Panel {
 
 impl Panel {
     /// The navigation's order.
-    pub const ALL: [Panel; 6] = [
+    pub const ALL: [Panel; 8] = [
         Self::Connection,
         Self::Pendant,
+        Self::TcpWizard,
+        Self::FocusWizard,
         Self::Teach,
         Self::Replay,
         Self::Tools,
@@ -61,6 +70,8 @@ impl Panel {
         match self {
             Self::Connection => "Connection",
             Self::Pendant => "Pendant",
+            Self::TcpWizard => "Sensor TCP",
+            Self::FocusWizard => "Laser focus",
             Self::Teach => "Teach",
             Self::Replay => "Replay",
             Self::Tools => "Tools",
@@ -74,6 +85,8 @@ impl Panel {
         match self {
             Self::Connection => "Open the simulator or the real cell",
             Self::Pendant => "Jog the robot, move to a location, watch the sensor",
+            Self::TcpWizard => "Calibrate the seam sensor's TCP on the calibration plates",
+            Self::FocusWizard => "Calibrate the laser focus with the beam analyzer",
             Self::Teach => "Follow the seam with the sensor and store it in 6-D, with live plots",
             Self::Replay => "Run a taught path and check every location against ±ε",
             Self::Tools => "Sensor and laser tool definitions: view, edit, load, save",
@@ -87,6 +100,8 @@ impl Panel {
         match self {
             Self::Connection => "connection",
             Self::Pendant => "pendant",
+            Self::TcpWizard => "tcp-wizard",
+            Self::FocusWizard => "focus-wizard",
             Self::Teach => "teach",
             Self::Replay => "replay",
             Self::Tools => "tools",
@@ -124,6 +139,10 @@ pub struct Panels {
     pub connection: connection::ConnectionPanel,
     /// The pendant.
     pub pendant: pendant::PendantPanel,
+    /// The sensor TCP wizard.
+    pub tcp_wizard: tcp_wizard::TcpWizardPanel,
+    /// The laser-focus wizard.
+    pub focus_wizard: focus_wizard::FocusWizardPanel,
     /// The teach panel.
     pub teach: teach::TeachPanel,
     /// The replay panel.
@@ -150,6 +169,8 @@ impl Panels {
         match panel {
             Panel::Connection => self.connection.ui(ui, cx),
             Panel::Pendant => self.pendant.ui(ui, cx),
+            Panel::TcpWizard => self.tcp_wizard.ui(ui, cx),
+            Panel::FocusWizard => self.focus_wizard.ui(ui, cx),
             Panel::Teach => self.teach.ui(ui, cx),
             Panel::Replay => self.replay.ui(ui, cx, &self.teach),
             Panel::Tools => self.tools.ui(ui, cx),
