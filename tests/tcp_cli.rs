@@ -110,3 +110,45 @@ fn calibrate_tcp_text_report_and_bad_input() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("fastest"));
 }
+
+#[test]
+fn calibrate_tcp_saves_the_tool_with_its_record_and_export_reads_it() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("sensor.tool.json");
+    let out_s = out.to_str().expect("utf-8");
+    let v = run(&[
+        "calibrate-tcp",
+        "--scenario",
+        "paper",
+        "--method",
+        "paper",
+        "--no-verify",
+        "--seed",
+        "5",
+        "--out",
+        out_s,
+        "--json",
+    ]);
+    let f = seampilot::files::tool::ToolFile::load(&out).expect("a valid tool file");
+    assert_eq!(f.kind, Some(seampilot::backend::ToolKind::Sensor));
+    let calibrated = arr(&v["calibrated_tool"], 6);
+    for i in 0..6 {
+        assert!((f.trans[i] - calibrated[i]).abs() < 1e-9, "{:?}", f.trans);
+    }
+    let rec = f.calibration.expect("calibration record");
+    assert_eq!(rec.method, "sensor-tcp/paper");
+    assert_eq!(rec.cell, "paper");
+    assert_eq!(rec.assumed.to_vec(), vec![0.0, 0.0, 250.0, 0.0, 0.0, 0.0]);
+    let sigma = arr(&v["predicted_sigma_um"], 3);
+    assert_eq!(rec.sigma_um.to_vec(), sigma);
+    // The saved file is what `export` takes.
+    let exported = std::process::Command::new(env!("CARGO_BIN_EXE_seampilot"))
+        .args(["export", "--format", "vplus", out_s])
+        .output()
+        .expect("runs");
+    assert!(
+        exported.status.success(),
+        "{}",
+        String::from_utf8_lossy(&exported.stderr)
+    );
+}

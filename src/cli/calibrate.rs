@@ -26,6 +26,7 @@ use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport, calibrate_tcp};
 use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::backend::{Cell, ToolKind};
 use crate::cli::common::{Answer, Session};
+use crate::files::tool::{CalibrationRecord, ToolFile};
 use crate::geometry::Location;
 use crate::sim::{Scenario, SimCell, TimeMode};
 
@@ -174,6 +175,10 @@ pub struct CalibrateTcpArgs {
     /// All parameters from a JSON file (`TcpParams`); the flags above override it.
     #[arg(long)]
     pub params: Option<std::path::PathBuf>,
+    /// Save the calibrated sensor tool here (a tool file with its
+    /// calibration record; `docs/files.md`).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -243,11 +248,50 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
+    if let Some(out) = &a.out {
+        let record = CalibrationRecord {
+            method: format!("sensor-tcp/{}", report.method.name()),
+            sigma_um: report.predicted_sigma_um,
+            date: crate::files::now_rfc3339(),
+            assumed: report.assumed_tool,
+            cell: cell_name(&session.mode),
+        };
+        save_tool(out, ToolKind::Sensor, report.calibrated_tool, record)?;
+    }
     if a.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         print!("{}", tcp_text(&report, &session.mode));
+        if let Some(out) = &a.out {
+            println!("tool saved: {}", out.display());
+        }
     }
+    Ok(())
+}
+
+/// The cell a calibration ran on, for its record: the scenario or the port.
+fn cell_name(mode: &crate::backend::CellMode) -> String {
+    match mode {
+        crate::backend::CellMode::Simulator { scenario } => scenario.clone(),
+        crate::backend::CellMode::Hardware { port } => port.clone(),
+    }
+}
+
+/// Write a calibrated tool as a tool file with its calibration record.
+fn save_tool(
+    out: &std::path::Path,
+    kind: ToolKind,
+    trans: [f64; 6],
+    record: CalibrationRecord,
+) -> anyhow::Result<()> {
+    let name = match kind {
+        ToolKind::Sensor => "sensor (calibrated)",
+        ToolKind::Laser => "laser (calibrated)",
+    };
+    let mut f = ToolFile::new(name, Some(kind), &Location::from_array(trans));
+    f.trans = trans;
+    f.calibration = Some(record);
+    f.save(out)?;
     Ok(())
 }
 
@@ -512,6 +556,10 @@ pub struct CalibrateFocusArgs {
     /// All parameters from a JSON file (`FocusParams`); the flags above override it.
     #[arg(long)]
     pub params: Option<std::path::PathBuf>,
+    /// Save the calibrated laser tool here (a tool file with its
+    /// calibration record; `docs/files.md`).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -572,10 +620,23 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
+    if let Some(out) = &a.out {
+        let record = CalibrationRecord {
+            method: format!("laser-focus/{}", report.method.name()),
+            sigma_um: report.predicted_sigma_um,
+            date: crate::files::now_rfc3339(),
+            assumed: report.assumed_tool,
+            cell: cell_name(&session.mode),
+        };
+        save_tool(out, ToolKind::Laser, report.calibrated_tool, record)?;
+    }
     if a.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         print!("{}", focus_text(&report, &session.mode, !a.skip_sensor));
+        if let Some(out) = &a.out {
+            println!("tool saved: {}", out.display());
+        }
     }
     Ok(())
 }
