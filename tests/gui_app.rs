@@ -421,3 +421,65 @@ fn hold_to_jog_moves_while_held_and_halts_on_release() {
     settle(&mut h);
     assert!(tcp(&h).distance_mm(&released_at) < 1e-6);
 }
+
+/// The connection panel on the real cell: the simulated controller on a
+/// real pty (`sim-device` in-process), described by the paper's scenario,
+/// the analyzer on its own line. Connect, jog over the line, disconnect.
+#[test]
+fn the_connection_panel_opens_the_serial_cell_on_a_pty() {
+    use seampilot::sim::device::{DeviceConfig, spawn_pty};
+    use seampilot::sim::{Scenario, SimCell};
+    let text = seampilot::sim::scenario::SHIPPED[0]
+        .1
+        .replace("preset = \"paper\"", "preset = \"none\"");
+    let sim = SimCell::new(
+        Scenario::from_str_at(&text, "paper.toml", None).expect("valid"),
+        TimeMode::Virtual,
+    );
+    let device = spawn_pty(&sim, DeviceConfig::default()).expect("pty");
+    let analyzer = device.analyzer_port.clone().expect("the analyzer's line");
+    let mut h = app(AppOptions::headless());
+    connected(&mut h);
+    click(&mut h, "Connection");
+    type_into(&mut h, "Port", &device.port);
+    type_into(&mut h, "Beam analyzer", &analyzer);
+    click(&mut h, "Connect to controller");
+    run_until(
+        &mut h,
+        Duration::from_secs(10),
+        "the serial cell to connect",
+        |a| {
+            a.live()
+                .connection()
+                .is_some_and(|c| matches!(c.mode, seampilot::backend::CellMode::Hardware { .. }))
+                && a.live().snapshot.is_some()
+        },
+    );
+    settle(&mut h);
+    assert_eq!(
+        h.state().live().mode_text(),
+        format!("Hardware · {}", device.port)
+    );
+    let c = h.state().live().connection().expect("connected");
+    // The scenario described the cell: its start poses, its assumed tools.
+    let paper = Scenario::paper().expect("shipped");
+    assert_eq!(c.layout, seampilot::sim::layout_of(&paper));
+    assert_eq!(c.tools.sensor, paper.sensor_tool.assumed);
+    assert!(c.scenario.is_none(), "no truth over the line");
+    // A jog goes over the line: the controller executes it.
+    let before = tcp(&h);
+    click(&mut h, "Pendant");
+    click(&mut h, &jog_label(2, true));
+    settle(&mut h);
+    let after = tcp(&h);
+    assert!(
+        (after.position().z - before.position().z - 1.0).abs() < 1e-3,
+        "{before} → {after}"
+    );
+    assert!(device.counters().motions_done >= 1);
+    click(&mut h, "Connection");
+    click(&mut h, "Disconnect");
+    run_until(&mut h, Duration::from_secs(5), "disconnect", |a| {
+        matches!(a.live().link, Link::Disconnected { .. })
+    });
+}

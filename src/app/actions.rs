@@ -81,6 +81,11 @@ pub enum ConnectRequest {
         port: String,
         /// Baud rate.
         baud: u32,
+        /// The beam analyzer's port (its own line, same baud); empty: none.
+        analyzer_port: String,
+        /// The cell described by a scenario file (robot model, safety
+        /// limits, assumed tools, start poses; no truth), else the defaults.
+        description: Option<ScenarioRef>,
     },
 }
 
@@ -88,7 +93,7 @@ impl std::fmt::Display for ConnectRequest {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Simulator(s) => write!(f, "the simulator on {s}"),
-            Self::Serial { port, baud } => write!(f, "{port} at {baud} baud"),
+            Self::Serial { port, baud, .. } => write!(f, "{port} at {baud} baud"),
         }
     }
 }
@@ -117,9 +122,11 @@ pub fn load_scenario(r: &ScenarioRef) -> Result<Scenario, crate::sim::ScenarioEr
 }
 
 /// The backend configuration for a request. This is the one place the GUI
-/// turns a connection request into a cell. A serial cell is described as
-/// [`SerialConfig::new`] does (an RX90, the default safety limits, both
-/// tools at the flange, no start poses) until the operator sets its tools;
+/// turns a connection request into a cell. A serial cell is described by a
+/// scenario file when the operator chose one (its robot model, safety
+/// limits, assumed tools and start poses — what `--scenario` with `--port`
+/// does on the command line), else as [`SerialConfig::new`] does (an RX90,
+/// the default safety limits, both tools at the flange, no start poses);
 /// whether the port opens is the backend's answer (`Disconnected` with the
 /// reason, naming the port).
 ///
@@ -131,15 +138,27 @@ pub fn cell_config(req: &ConnectRequest, time: TimeMode) -> Result<CellConfig, C
             scenario: Box::new(load_scenario(r)?),
             time,
         }),
-        ConnectRequest::Serial { port, baud } => {
+        ConnectRequest::Serial {
+            port,
+            baud,
+            analyzer_port,
+            description,
+        } => {
             let port = port.trim();
             if port.is_empty() {
                 return Err(ConnectError::NoPort);
             }
-            Ok(CellConfig::Serial(Box::new(SerialConfig {
-                baud: *baud,
-                ..SerialConfig::new(port)
-            })))
+            let mut cfg = match description {
+                Some(r) => crate::sim::device::serial_config(port, &load_scenario(r)?),
+                None => SerialConfig::new(port),
+            };
+            cfg.baud = *baud;
+            let analyzer = analyzer_port.trim();
+            if !analyzer.is_empty() {
+                cfg.analyzer_port = Some(analyzer.to_owned());
+                cfg.analyzer_baud = *baud;
+            }
+            Ok(CellConfig::Serial(Box::new(cfg)))
         }
     }
 }
@@ -174,17 +193,47 @@ mod tests {
         let serial = ConnectRequest::Serial {
             port: "/dev/ttyUSB0".into(),
             baud: 115_200,
+            analyzer_port: String::new(),
+            description: None,
         };
         match cell_config(&serial, TimeMode::Virtual) {
             Ok(CellConfig::Serial(cfg)) => {
                 assert_eq!((cfg.port.as_str(), cfg.baud), ("/dev/ttyUSB0", 115_200));
                 assert_eq!(cfg.analyzer_port, None);
+                assert!(cfg.layout.calibration_start.is_none());
             }
             other => panic!("{other:?}"),
         }
+        // Described by the paper's scenario, with the analyzer on its line.
+        let described = ConnectRequest::Serial {
+            port: "/dev/ttyUSB0".into(),
+            baud: 57_600,
+            analyzer_port: " /dev/ttyUSB1".into(),
+            description: Some(ScenarioRef::default()),
+        };
+        let paper = crate::sim::Scenario::paper().expect("shipped");
+        match cell_config(&described, TimeMode::Virtual) {
+            Ok(CellConfig::Serial(cfg)) => {
+                assert_eq!(cfg.analyzer_port.as_deref(), Some("/dev/ttyUSB1"));
+                assert_eq!((cfg.baud, cfg.analyzer_baud), (57_600, 57_600));
+                assert_eq!(cfg.tools.sensor, paper.sensor_tool.assumed);
+                assert_eq!(cfg.layout, crate::sim::layout_of(&paper));
+            }
+            other => panic!("{other:?}"),
+        }
+        let bad = ConnectRequest::Serial {
+            port: "/dev/ttyUSB0".into(),
+            baud: 57_600,
+            analyzer_port: String::new(),
+            description: Some(ScenarioRef::File("/nonexistent/cell.toml".into())),
+        };
+        let e = cell_config(&bad, TimeMode::Virtual).expect_err("no file");
+        assert!(e.to_string().contains("/nonexistent/cell.toml"), "{e}");
         let padded = ConnectRequest::Serial {
             port: " /dev/ttyS1 ".into(),
             baud: 9600,
+            analyzer_port: String::new(),
+            description: None,
         };
         assert!(matches!(
             cell_config(&padded, TimeMode::Virtual),
@@ -193,6 +242,8 @@ mod tests {
         let empty = ConnectRequest::Serial {
             port: " ".into(),
             baud: 9600,
+            analyzer_port: String::new(),
+            description: None,
         };
         assert!(matches!(
             cell_config(&empty, TimeMode::Virtual),

@@ -69,6 +69,11 @@ pub struct Preferences {
     pub port: String,
     /// The last baud rate.
     pub baud: u32,
+    /// The last beam analyzer port (empty: none).
+    pub analyzer_port: String,
+    /// Describe a serial cell with the chosen scenario (model, limits,
+    /// assumed tools, start poses).
+    pub describe_serial_with_scenario: bool,
     /// Time window of the live sensor strip chart (s).
     pub sensor_window_s: f64,
     /// Jog frame.
@@ -101,6 +106,8 @@ impl Default for Preferences {
             source: SourceKind::default(),
             port: String::new(),
             baud: 115_200,
+            analyzer_port: String::new(),
+            describe_serial_with_scenario: true,
             sensor_window_s: 10.0,
             jog_frame: JogFrame::World,
             jog_step: 2,

@@ -277,7 +277,23 @@ fn serial(
                 .response
                 .labelled_by(baud_label.id);
             ui.end_row();
+            let analyzer_label = ui.label("Beam analyzer");
+            ui.add(
+                TextEdit::singleline(&mut cx.prefs.analyzer_port)
+                    .hint_text("its own port, if any")
+                    .desired_width(220.0)
+                    .font(egui::TextStyle::Monospace),
+            )
+            .labelled_by(analyzer_label.id);
+            ui.end_row();
         });
+    ui.checkbox(
+        &mut cx.prefs.describe_serial_with_scenario,
+        format!(
+            "Describe the cell with the scenario {} (robot model, limits, assumed tools, start poses)",
+            cx.prefs.scenario
+        ),
+    );
     if rescan {
         *ports = Some(scan_ports());
     }
@@ -296,6 +312,11 @@ fn serial(
         cx.act(Action::Connect(ConnectRequest::Serial {
             port: cx.prefs.port.clone(),
             baud: cx.prefs.baud,
+            analyzer_port: cx.prefs.analyzer_port.clone(),
+            description: cx
+                .prefs
+                .describe_serial_with_scenario
+                .then(|| cx.prefs.scenario.clone()),
         }));
     }
 }
