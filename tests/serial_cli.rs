@@ -25,8 +25,15 @@ struct SimDevice {
 
 impl SimDevice {
     fn start(scenario: &str) -> Self {
+        Self::start_with(scenario, &["--max-s", "60"], false).0
+    }
+
+    /// With more `sim-device` options; with `analyzer`, also the analyzer's
+    /// port (its second line: only for a scenario with an analyzer).
+    fn start_with(scenario: &str, options: &[&str], analyzer: bool) -> (Self, Option<String>) {
         let mut child = Command::new(env!("CARGO_BIN_EXE_seampilot"))
-            .args(["sim-device", "--scenario", scenario, "--max-s", "60"])
+            .args(["sim-device", "--scenario", scenario])
+            .args(options)
             .stdout(Stdio::piped())
             .spawn()
             .expect("sim-device starts");
@@ -38,6 +45,15 @@ impl SimDevice {
             .strip_prefix("device: ")
             .unwrap_or_else(|| panic!("first line: {first}"))
             .to_owned();
+        let analyzer = analyzer.then(|| {
+            let mut second = String::new();
+            stdout.read_line(&mut second).expect("second line");
+            second
+                .trim()
+                .strip_prefix("analyzer: ")
+                .unwrap_or_else(|| panic!("second line: {second}"))
+                .to_owned()
+        });
         // The rest (the analyzer's port, the counters at the end) is not
         // needed; keep reading so the child never blocks on a full pipe.
         std::thread::spawn(move || {
@@ -46,7 +62,7 @@ impl SimDevice {
                 sink.clear();
             }
         });
-        Self { child, port }
+        (Self { child, port }, analyzer)
     }
 }
 
@@ -251,4 +267,46 @@ fn a_port_that_does_not_exist_is_named() {
     // The focus needs the analyzer's line: refused before anything opens.
     let (ok, _, err) = seampilot(&["calibrate-focus", "--port", port]);
     assert!(!ok && err.contains("--analyzer-port"), "{err}");
+}
+
+/// The laser-focus calibration over both lines (controller and analyzer)
+/// against `sim-device` on real time: its 0.1 s pulses are timed on the
+/// controller's clock and measured on the analyzer's line while they last
+/// (`docs/protocol.md`), so it takes about 70 s — not in the default run:
+/// `cargo test --test serial_cli -- --ignored`.
+#[test]
+#[ignore = "real time, about 70 s"]
+fn laser_focus_calibration_over_both_lines_on_real_time() {
+    let (dev, analyzer) = SimDevice::start_with("paper", &["--speed", "1", "--max-s", "300"], true);
+    let analyzer = analyzer.expect("the paper's cell has an analyzer");
+    let serial = run_ok(&[
+        "calibrate-focus",
+        "--port",
+        &dev.port,
+        "--analyzer-port",
+        &analyzer,
+        "--scenario",
+        "paper",
+        "--json",
+    ]);
+    drop(dev);
+    let local = run_ok(&["calibrate-focus", "--scenario", "paper", "--json"]);
+    let truth = three(&local, "true_tool");
+    let sigma = three(&serial, "predicted_sigma_um");
+    let (a, b) = (
+        three(&serial, "calibrated_tool"),
+        three(&local, "calibrated_tool"),
+    );
+    for i in 0..3 {
+        let err_um = (a[i] - truth[i]) * 1000.0;
+        assert!(
+            err_um.abs() < 4.0 * sigma[i].max(5.0),
+            "axis {i}: {err_um} µm from the truth, σ {sigma:?}"
+        );
+        let diff_um = (a[i] - b[i]) * 1000.0;
+        assert!(
+            diff_um.abs() < 3.0 * std::f64::consts::SQRT_2 * sigma[i].max(5.0),
+            "axis {i}: {diff_um} µm from the in-process run"
+        );
+    }
 }
