@@ -11,7 +11,7 @@
 //! thread; "Accept" sends `Command::SetTool`. Everything it reads from the
 //! report goes through `wizard::reports::FocusView`.
 
-use egui::{Button, Color32, Frame, Grid, Margin, RichText, Stroke, TextEdit, Vec2, vec2};
+use egui::{Button, Color32, Frame, Grid, Margin, RichText, Stroke, Vec2, vec2};
 
 use super::wizard::plots::caustic;
 use super::wizard::reports::{self, FocusView};
@@ -29,7 +29,6 @@ use crate::backend::cell::ToolKind;
 use crate::backend::focus::{FocusMethod, FocusParams};
 use crate::backend::procedure::{ConfirmKind, ConfirmRequest, ProcedureError};
 use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
-use crate::files::tool::ToolFile;
 use crate::geometry::Location;
 
 /// The procedure's name (`ProcedureRequest::CalibrateFocus(..).name()`).
@@ -1120,47 +1119,9 @@ fn save_step(
         ui.vertical(|ui| {
             accept_row(ui, cx, v, accepted, todo, false);
             ui.add_space(6.0);
-            ui.horizontal(|ui| {
-                let label = muted(ui, &p, "Tool name");
-                ui.add(TextEdit::singleline(tool_name).desired_width(240.0))
-                    .labelled_by(label.id);
-            });
             let record = v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live));
-            Grid::new("focus-record")
-                .num_columns(2)
-                .spacing([12.0, 2.0])
-                .show(ui, |ui| {
-                    muted(ui, &p, "Method");
-                    ui.label(&record.method);
-                    ui.end_row();
-                    muted(ui, &p, "σ (x, y, z)");
-                    ui.label(format!(
-                        "{:.1}, {:.1}, {:.1} µm",
-                        record.sigma_um[0], record.sigma_um[1], record.sigma_um[2]
-                    ));
-                    ui.end_row();
-                    muted(ui, &p, "Cell");
-                    ui.label(&record.cell);
-                    ui.end_row();
-                });
-            ui.add_space(4.0);
-            ui.horizontal(|ui| {
-                if ui
-                    .add_enabled(
-                        !cx.dialogs.is_open(),
-                        Button::new(RichText::new("Save tool file…").strong()),
-                    )
-                    .on_hover_text("Choose where to write the *.tool.json file")
-                    .clicked()
-                {
-                    todo.push(Do::SaveDialog);
-                }
-                if ui.link("Open the Tools panel").clicked() {
-                    cx.act(Action::Show(Panel::Tools));
-                }
-            });
-            if let Some((status, m)) = message {
-                ui.label(RichText::new(m).color(p.status(*status)));
+            if wizard::record_and_save(ui, cx, "focus-record", tool_name, &record, message) {
+                todo.push(Do::SaveDialog);
             }
         });
     });
@@ -1174,34 +1135,16 @@ fn save(
     saved: &mut Option<String>,
     message: &mut Option<(Status, String)>,
 ) {
-    let name = if name.trim().is_empty() {
-        "laser (calibrated)"
-    } else {
-        name.trim()
-    };
-    let mut f = ToolFile::new(
+    let record = v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live));
+    wizard::save_tool_file(
+        cx,
+        ToolKind::Laser,
+        v.calibrated,
+        record,
         name,
-        Some(ToolKind::Laser),
-        &Location::from_array(v.calibrated),
+        "laser (calibrated)",
+        path,
+        saved,
+        message,
     );
-    f.trans = v.calibrated;
-    f.calibration = Some(v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live)));
-    match f.save(path) {
-        Ok(()) => {
-            let shown = path.display().to_string();
-            *message = Some((Status::Good, format!("Saved {shown}")));
-            *saved = Some(
-                path.file_name()
-                    .map_or_else(|| shown.clone(), |f| f.to_string_lossy().into_owned()),
-            );
-            cx.act(Action::Note(
-                Level::Info,
-                format!("tool file saved: {shown}"),
-            ));
-        }
-        Err(e) => {
-            *message = Some((Status::Fault, e.to_string()));
-            cx.act(Action::Note(Level::Error, e.to_string()));
-        }
-    }
 }

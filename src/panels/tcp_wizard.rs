@@ -10,7 +10,7 @@
 //! `Command::SetTool`. Everything it reads from the report goes through
 //! `wizard::reports::TcpView`.
 
-use egui::{Button, Grid, RichText, TextEdit, Vec2, vec2};
+use egui::{Button, Grid, RichText, Vec2, vec2};
 
 use super::wizard::plots::{fig4, fig4_legend};
 use super::wizard::reports::{self, TcpView};
@@ -28,7 +28,6 @@ use crate::backend::center::CenterParams;
 use crate::backend::procedure::ConfirmKind;
 use crate::backend::tcp::{TcpMethod, TcpParams};
 use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
-use crate::files::tool::ToolFile;
 use crate::geometry::Location;
 
 /// The procedure's name (`ProcedureRequest::CalibrateTcp(..).name()`).
@@ -1001,47 +1000,9 @@ fn save_step(
         ui.vertical(|ui| {
             accept_row(ui, cx, v, accepted, todo, false);
             ui.add_space(6.0);
-            ui.horizontal(|ui| {
-                let label = muted(ui, &p, "Tool name");
-                ui.add(TextEdit::singleline(tool_name).desired_width(240.0))
-                    .labelled_by(label.id);
-            });
             let record = v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live));
-            Grid::new("tcp-record")
-                .num_columns(2)
-                .spacing([12.0, 2.0])
-                .show(ui, |ui| {
-                    muted(ui, &p, "Method");
-                    ui.label(&record.method);
-                    ui.end_row();
-                    muted(ui, &p, "σ (x, y, z)");
-                    ui.label(format!(
-                        "{:.1}, {:.1}, {:.1} µm",
-                        record.sigma_um[0], record.sigma_um[1], record.sigma_um[2]
-                    ));
-                    ui.end_row();
-                    muted(ui, &p, "Cell");
-                    ui.label(&record.cell);
-                    ui.end_row();
-                });
-            ui.add_space(4.0);
-            ui.horizontal(|ui| {
-                if ui
-                    .add_enabled(
-                        !cx.dialogs.is_open(),
-                        Button::new(RichText::new("Save tool file…").strong()),
-                    )
-                    .on_hover_text("Choose where to write the *.tool.json file")
-                    .clicked()
-                {
-                    todo.push(Do::SaveDialog);
-                }
-                if ui.link("Open the Tools panel").clicked() {
-                    cx.act(Action::Show(Panel::Tools));
-                }
-            });
-            if let Some((status, m)) = message {
-                ui.label(RichText::new(m).color(p.status(*status)));
+            if wizard::record_and_save(ui, cx, "tcp-record", tool_name, &record, message) {
+                todo.push(Do::SaveDialog);
             }
         });
     });
@@ -1056,34 +1017,16 @@ fn save(
     saved: &mut Option<String>,
     message: &mut Option<(Status, String)>,
 ) {
-    let name = if name.trim().is_empty() {
-        "sensor (calibrated)"
-    } else {
-        name.trim()
-    };
-    let mut f = ToolFile::new(
+    let record = v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live));
+    wizard::save_tool_file(
+        cx,
+        ToolKind::Sensor,
+        v.calibrated,
+        record,
         name,
-        Some(ToolKind::Sensor),
-        &Location::from_array(v.calibrated),
+        "sensor (calibrated)",
+        path,
+        saved,
+        message,
     );
-    f.trans = v.calibrated;
-    f.calibration = Some(v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live)));
-    match f.save(path) {
-        Ok(()) => {
-            let shown = path.display().to_string();
-            *message = Some((Status::Good, format!("Saved {shown}")));
-            *saved = Some(
-                path.file_name()
-                    .map_or_else(|| shown.clone(), |f| f.to_string_lossy().into_owned()),
-            );
-            cx.act(Action::Note(
-                Level::Info,
-                format!("tool file saved: {shown}"),
-            ));
-        }
-        Err(e) => {
-            *message = Some((Status::Fault, e.to_string()));
-            cx.act(Action::Note(Level::Error, e.to_string()));
-        }
-    }
 }

@@ -22,8 +22,107 @@ use crate::backend::cell::ToolKind;
 use crate::backend::devices::MotionKind;
 use crate::backend::procedure::{ConfirmRequest, ProcedureError};
 use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
+use crate::files::tool::{CalibrationRecord, ToolFile};
 use crate::geometry::Location;
 use reports::IterationRow;
+
+/// The "accept and save" step's column below the accept row, shared by both
+/// wizards: the tool name, the calibration record the file will carry, the
+/// save button (true when clicked: the panel opens its dialog), a link to
+/// the Tools panel, and how the last save went.
+pub fn record_and_save(
+    ui: &mut Ui,
+    cx: &mut PanelContext<'_>,
+    id: &str,
+    tool_name: &mut String,
+    record: &CalibrationRecord,
+    message: Option<&(Status, String)>,
+) -> bool {
+    let p = cx.palette;
+    ui.horizontal(|ui| {
+        let label = muted(ui, &p, "Tool name");
+        ui.add(egui::TextEdit::singleline(tool_name).desired_width(240.0))
+            .labelled_by(label.id);
+    });
+    Grid::new(id)
+        .num_columns(2)
+        .spacing([12.0, 2.0])
+        .show(ui, |ui| {
+            muted(ui, &p, "Method");
+            ui.label(&record.method);
+            ui.end_row();
+            muted(ui, &p, "σ (x, y, z)");
+            ui.label(format!(
+                "{:.1}, {:.1}, {:.1} µm",
+                record.sigma_um[0], record.sigma_um[1], record.sigma_um[2]
+            ));
+            ui.end_row();
+            muted(ui, &p, "Cell");
+            ui.label(&record.cell);
+            ui.end_row();
+        });
+    ui.add_space(4.0);
+    let mut save = false;
+    ui.horizontal(|ui| {
+        save = ui
+            .add_enabled(
+                !cx.dialogs.is_open(),
+                egui::Button::new(RichText::new("Save tool file…").strong()),
+            )
+            .on_hover_text("Choose where to write the *.tool.json file")
+            .clicked();
+        if ui.link("Open the Tools panel").clicked() {
+            cx.act(Action::Show(super::Panel::Tools));
+        }
+    });
+    if let Some((status, m)) = message {
+        ui.label(RichText::new(m).color(p.status(*status)));
+    }
+    save
+}
+
+/// Write a calibrated tool as a tool file with its calibration record
+/// (`default_name` when the operator left the name empty); the outcome goes
+/// to `message` (and the file name to `saved`) and to the log.
+#[allow(clippy::too_many_arguments)]
+pub fn save_tool_file(
+    cx: &mut PanelContext<'_>,
+    kind: ToolKind,
+    calibrated: [f64; 6],
+    record: CalibrationRecord,
+    name: &str,
+    default_name: &str,
+    path: &std::path::Path,
+    saved: &mut Option<String>,
+    message: &mut Option<(Status, String)>,
+) {
+    let name = if name.trim().is_empty() {
+        default_name
+    } else {
+        name.trim()
+    };
+    let mut f = ToolFile::new(name, Some(kind), &Location::from_array(calibrated));
+    f.trans = calibrated;
+    f.calibration = Some(record);
+    match f.save(path) {
+        Ok(()) => {
+            let shown = path.display().to_string();
+            *message = Some((Status::Good, format!("Saved {shown}")));
+            *saved = Some(
+                path.file_name()
+                    .map_or_else(|| shown.clone(), |f| f.to_string_lossy().into_owned()),
+            );
+            cx.act(Action::Note(
+                Level::Info,
+                format!("tool file saved: {shown}"),
+            ));
+        }
+        Err(e) => {
+            *message = Some((Status::Fault, e.to_string()));
+            cx.act(Action::Note(Level::Error, e.to_string()));
+        }
+    }
+}
 
 /// Width of the steps column (points).
 pub const STEPS_WIDTH: f32 = 248.0;
