@@ -388,3 +388,97 @@ fn teach_and_replay_through_the_backend() {
     assert_eq!(r.visited, report.path.points.len());
     assert!(r.max_abs_ys_um < 30.0 && r.max_abs_zs_um < 30.0, "{r:?}");
 }
+
+/// Receive events for up to `timeout`, answering confirmations and counting
+/// the taught locations in `taught`, until `until(event, taught)` holds;
+/// returns that event.
+fn drain(
+    b: &Backend,
+    taught: &mut usize,
+    timeout: Duration,
+    until: impl Fn(&Event, usize) -> bool,
+) -> Option<Event> {
+    use seampilot::backend::procedure::ProcedureEvent;
+    let end = Instant::now() + timeout;
+    while Instant::now() < end {
+        match b.recv_timeout(Duration::from_millis(10)) {
+            Some(Event::AwaitingConfirmation(_)) => b.send(Command::Confirm(true)).expect("send"),
+            Some(e) => {
+                if matches!(e, Event::Procedure(ProcedureEvent::Taught { .. })) {
+                    *taught += 1;
+                }
+                if until(&e, *taught) {
+                    return Some(e);
+                }
+            }
+            None => {}
+        }
+    }
+    None
+}
+
+#[test]
+fn pause_holds_a_teach_at_rest_resume_goes_on_and_stop_ends_it() {
+    use seampilot::backend::teach::TeachEnd;
+    let text = seampilot::sim::scenario::SHIPPED
+        .iter()
+        .find(|(f, _)| *f == "sine.toml")
+        .expect("shipped")
+        .1
+        .replace("preset = \"paper\"", "preset = \"none\"");
+    let scenario = Scenario::from_str_at(&text, "sine.toml", None).expect("valid");
+    let b = Backend::spawn(Box::new(|| {}));
+    b.send(Command::Connect(CellConfig::Simulator {
+        scenario: Box::new(scenario),
+        // Real time, ten times faster: the teach takes seconds, long
+        // enough to pause in the middle.
+        time: TimeMode::Real { speed: 10.0 },
+    }))
+    .expect("send");
+    let Event::Connected(conn) = wait_for(&b, Duration::from_secs(10), |e| {
+        matches!(e, Event::Connected(_))
+    }) else {
+        unreachable!()
+    };
+    b.send(Command::MoveTo {
+        target: conn.layout.teach_start.expect("teach start"),
+        speed_mm_s: 250.0,
+        kind: MotionKind::Joint,
+    })
+    .expect("send");
+    b.send(Command::Start(ProcedureRequest::Teach(Box::default())))
+        .expect("send");
+    let mut taught = 0usize;
+    let paused =
+        |want: bool| move |e: &Event, _: usize| matches!(e, Event::Paused(p) if *p == want);
+    // Teach a while, then pause.
+    drain(&b, &mut taught, Duration::from_mins(1), |_, n| n >= 10).expect("ten locations");
+    b.send(Command::Pause).expect("send");
+    drain(&b, &mut taught, Duration::from_secs(5), paused(true)).expect("paused");
+    // At most the device action under way finishes; then nothing more.
+    drain(&b, &mut taught, Duration::from_millis(200), |_, _| false);
+    let held = taught;
+    drain(&b, &mut taught, Duration::from_millis(800), |_, _| false);
+    assert_eq!(taught, held, "no location taught while paused");
+    // Resume: teaching goes on.
+    b.send(Command::Resume).expect("send");
+    drain(&b, &mut taught, Duration::from_secs(5), paused(false)).expect("resumed");
+    drain(&b, &mut taught, Duration::from_secs(10), |_, n| n > held)
+        .expect("more locations after resuming");
+    // Paused again, STOP ends the teach with everything kept.
+    b.send(Command::Pause).expect("send");
+    drain(&b, &mut taught, Duration::from_secs(5), paused(true)).expect("paused again");
+    b.stop();
+    let Some(Event::Finished { result, .. }) =
+        drain(&b, &mut taught, Duration::from_secs(10), |e, _| {
+            matches!(e, Event::Finished { .. })
+        })
+    else {
+        panic!("the teach did not end");
+    };
+    let ProcedureOutcome::Teach(r) = *result.expect("STOP ends a teach with a report") else {
+        panic!("unexpected outcome");
+    };
+    assert_eq!(r.ended, TeachEnd::Stopped, "{}", r.end_message);
+    assert_eq!(r.raw.len(), taught, "every location taught is kept");
+}

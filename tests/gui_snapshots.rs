@@ -78,6 +78,7 @@ fn estop_state() -> LiveState {
         step: Some((2, 3, "measure".into())),
         progress: Some((0.4, "averaging".into())),
         awaiting: None,
+        paused: false,
         events: Vec::new(),
         result: None,
     });

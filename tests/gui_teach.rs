@@ -257,7 +257,7 @@ fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
 }
 
 #[test]
-fn stop_mid_teach_stops_the_robot_and_keeps_the_locations() {
+fn pause_resume_and_stop_mid_teach_keep_the_locations() {
     let dir = tempfile::tempdir().expect("tempdir");
     // Real time, 20× sped up: the teach is mid-motion when STOP lands.
     let mut h = sine_app(dir.path(), "none", TimeMode::Real { speed: 20.0 });
@@ -266,6 +266,32 @@ fn stop_mid_teach_stops_the_robot_and_keeps_the_locations() {
     run_until(&mut h, Duration::from_secs(20), "a few locations", |a| {
         a.panels().teach.stops().len() >= 20
     });
+    // Pause: the teach holds (no new location), the button says Resume.
+    h.get_by_label(teach::PAUSE_LABELS[0]).click();
+    run_until(&mut h, Duration::from_secs(5), "paused", |a| {
+        a.live().procedure.as_ref().is_some_and(|p| p.paused)
+    });
+    for _ in 0..20 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let held = h.state().panels().teach.stops().len();
+    for _ in 0..60 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert_eq!(
+        h.state().panels().teach.stops().len(),
+        held,
+        "held while paused"
+    );
+    h.get_by_label(teach::PAUSE_LABELS[1]).click();
+    run_until(
+        &mut h,
+        Duration::from_secs(10),
+        "resumed and going on",
+        |a| a.panels().teach.stops().len() > held,
+    );
     // The panel's own STOP (the top bar has one too).
     let stops: Vec<_> = h.get_all_by_label("STOP").collect();
     assert_eq!(stops.len(), 2, "the top bar's and the panel's");

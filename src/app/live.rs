@@ -183,6 +183,8 @@ pub struct ProcedureRun {
     pub progress: Option<(f64, String)>,
     /// A confirmation the procedure waits for.
     pub awaiting: Option<ConfirmRequest>,
+    /// Held by the operator's pause (at a step boundary, the robot at rest).
+    pub paused: bool,
     /// Every event of the run, in order (for the panels' plots).
     pub events: Vec<ProcedureEvent>,
     /// How it ended.
@@ -362,6 +364,7 @@ impl LiveState {
                     step: None,
                     progress: None,
                     awaiting: None,
+                    paused: false,
                     events: Vec::new(),
                     result: None,
                 });
@@ -389,6 +392,7 @@ impl LiveState {
                 if let Some(p) = &mut self.procedure {
                     p.running = false;
                     p.awaiting = None;
+                    p.paused = false;
                     p.result = Some(result);
                 }
             }
@@ -407,6 +411,18 @@ impl LiveState {
                         format!("STOP executed: cell halted {ms:.1} ms after the press"),
                     );
                     self.last_stop = Some((self.now(), latency));
+                }
+            }
+            Event::Paused(paused) => {
+                if let Some(p) = self.procedure.as_mut().filter(|p| p.running) {
+                    p.paused = paused;
+                    let what = if paused {
+                        "paused: holding at the next step, the robot at rest"
+                    } else {
+                        "resumed"
+                    };
+                    let message = format!("{}: {what}", p.name);
+                    self.log(Level::Info, Source::Procedure, message);
                 }
             }
             Event::Error(message) => self.log(Level::Error, Source::Cell, message),

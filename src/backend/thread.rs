@@ -155,6 +155,12 @@ pub enum Command {
     Confirm(bool),
     /// Abort the running procedure (the cell halts).
     Abort,
+    /// Hold the running procedure at its next step boundary: the current
+    /// device action (a move, a reading) finishes, then nothing more runs
+    /// until [`Command::Resume`]. STOP and abort still end it at once.
+    Pause,
+    /// Go on with a paused procedure.
+    Resume,
     /// Start or stop the live sensor stream.
     StreamSensor(bool),
     /// End the backend thread.
@@ -254,6 +260,8 @@ pub enum Event {
     },
     /// A command failed.
     Error(String),
+    /// The running procedure is held (true) or goes on again (false).
+    Paused(bool),
     /// A line for the log.
     Log {
         /// Severity.
@@ -654,7 +662,9 @@ impl Worker {
             Command::Confirm(_) => self
                 .out
                 .log(Level::Warning, "nothing is waiting for a confirmation"),
-            Command::Abort => self.out.log(Level::Info, "no procedure is running"),
+            Command::Abort | Command::Pause | Command::Resume => {
+                self.out.log(Level::Info, "no procedure is running");
+            }
             other => {
                 let Some(cell) = self.cell.as_mut() else {
                     self.out.send(Event::Error("no cell is connected".into()));
@@ -667,6 +677,7 @@ impl Worker {
                     done: &self.done,
                     exit: false,
                     disconnect: false,
+                    paused: false,
                 };
                 if let Err(e) = Self::cell_command(cell, &mut self.tool_kind, other, &mut ctx) {
                     self.out.send(Event::Error(e));
@@ -870,6 +881,8 @@ struct ProcCtx<'a> {
     exit: bool,
     /// A disconnect arrived during the procedure: close the cell after it.
     disconnect: bool,
+    /// The operator paused the procedure.
+    paused: bool,
 }
 
 /// What one look at the command queue found.
@@ -911,6 +924,14 @@ impl ProcCtx<'_> {
             }
             Command::Confirm(yes) if waiting => Ok(Polled::Answer(yes)),
             Command::StreamSensor(_) => Ok(Polled::Other),
+            Command::Pause | Command::Resume => {
+                let pause = matches!(cmd, Command::Pause);
+                if pause != self.paused {
+                    self.paused = pause;
+                    self.out.send(Event::Paused(pause));
+                }
+                Ok(Polled::Other)
+            }
             other => {
                 self.out.send(Event::Error(format!(
                     "busy: a procedure is running; {other:?} was refused"
@@ -929,6 +950,11 @@ impl ProcedureContext for ProcCtx<'_> {
     fn checkpoint(&mut self) -> Result<(), ProcedureError> {
         // Drain what is queued without waiting.
         while !matches!(self.poll(false, Duration::ZERO)?, Polled::Empty) {}
+        // Paused: hold here, between two device actions (the robot is at
+        // rest), until resumed; STOP, abort and disconnect end the wait.
+        while self.paused {
+            self.poll(false, Duration::from_millis(10))?;
+        }
         Ok(())
     }
 

@@ -4,7 +4,8 @@
 //! *positioned* confirmation and follows it — and watch it live: the taught
 //! seam's world coordinates as XY, XZ and YZ projections (Fig. 6a) and the
 //! 3-D view of the cell with the taught path, the current reading, the count
-//! and the length. STOP (or Abort) ends it with everything taught kept. At
+//! and the length. Pause holds it after the current move (Resume goes on);
+//! STOP (or Abort) ends it with everything taught kept. At
 //! the end: the report (why it ended, moves, length, robot time, and on the
 //! simulator the accuracy against the true seam) and saving the path.
 //!
@@ -14,6 +15,9 @@
 //! is offered for recovery when the panel shows.
 
 use std::path::{Path, PathBuf};
+
+/// The pause button's label while teaching, and while paused.
+pub const PAUSE_LABELS: [&str; 2] = ["Pause", "Resume"];
 
 use egui::{Button, DragValue, RichText, Vec2};
 use nalgebra::Vector3;
@@ -613,10 +617,31 @@ impl TeachPanel {
                 });
             }
             if running {
+                let paused = live.procedure.as_ref().is_some_and(|pr| pr.paused);
                 ui.add_space(4.0);
                 ui.horizontal(|ui| {
                     if stop_button(ui, &p, Vec2::new(120.0, 36.0)).clicked() {
                         cx.act(Action::Stop);
+                    }
+                    let (text, hover, cmd) = if paused {
+                        (
+                            PAUSE_LABELS[1],
+                            "Go on teaching from where it is held",
+                            Command::Resume,
+                        )
+                    } else {
+                        (
+                            PAUSE_LABELS[0],
+                            "Hold the teach after the current move (the robot at rest); STOP still works",
+                            Command::Pause,
+                        )
+                    };
+                    if ui
+                        .add(Button::new(text).min_size(Vec2::new(80.0, 36.0)))
+                        .on_hover_text(hover)
+                        .clicked()
+                    {
+                        cx.act(Action::Send(cmd));
                     }
                     if ui
                         .add(Button::new("Abort").min_size(Vec2::new(80.0, 36.0)))
@@ -626,6 +651,12 @@ impl TeachPanel {
                         cx.act(Action::Send(Command::Abort));
                     }
                 });
+                if paused {
+                    ui.label(
+                        RichText::new("Paused: the robot holds at the last stop.")
+                            .color(p.attention),
+                    );
+                }
                 muted(
                     ui,
                     &p,
