@@ -319,27 +319,42 @@ fn fmt3(a: &[f64; 3], digits: usize) -> String {
     format!("({:.d$}, {:.d$}, {:.d$})", a[0], a[1], a[2], d = digits)
 }
 
-/// The log-book report of a sensor TCP calibration.
-#[must_use]
-pub fn tcp_text(r: &TcpReport, mode: &crate::backend::CellMode) -> String {
-    let mut s = String::new();
-    let cell = match mode {
+/// The cell in a report's title: the scenario, or the port.
+fn cell_text(mode: &crate::backend::CellMode) -> String {
+    match mode {
         crate::backend::CellMode::Simulator { scenario } => {
             format!("simulator, scenario {scenario}")
         }
         crate::backend::CellMode::Hardware { port } => format!("cell on {port}"),
-    };
+    }
+}
+
+/// A report's tool rows: assumed, calibrated and (simulator) true.
+fn tool_rows(s: &mut String, assumed: &[f64; 6], calibrated: &[f64; 6], truth: Option<&[f64; 6]>) {
+    let _ = writeln!(s, "    assumed     {}", fmt6(assumed));
+    let _ = writeln!(s, "    calibrated  {}", fmt6(calibrated));
+    if let Some(t) = truth {
+        let _ = writeln!(s, "    true        {}", fmt6(t));
+    }
+}
+
+/// The log-book report of a sensor TCP calibration.
+#[must_use]
+pub fn tcp_text(r: &TcpReport, mode: &crate::backend::CellMode) -> String {
+    let mut s = String::new();
+    let cell = cell_text(mode);
     let _ = writeln!(
         s,
         "Sensor TCP calibration — {} method — {cell}",
         r.method.name()
     );
     let _ = writeln!(s, "  tool (x y z yaw pitch roll, mm/deg)");
-    let _ = writeln!(s, "    assumed     {}", fmt6(&r.assumed_tool));
-    let _ = writeln!(s, "    calibrated  {}", fmt6(&r.calibrated_tool));
-    if let Some(t) = &r.true_tool {
-        let _ = writeln!(s, "    true        {}", fmt6(t));
-    }
+    tool_rows(
+        &mut s,
+        &r.assumed_tool,
+        &r.calibrated_tool,
+        r.true_tool.as_ref(),
+    );
     let _ = writeln!(
         s,
         "  correction V       {} µm (tool axes)",
@@ -649,23 +664,19 @@ pub fn focus_text(
     sensor_calibrated: bool,
 ) -> String {
     let mut s = String::new();
-    let cell = match mode {
-        crate::backend::CellMode::Simulator { scenario } => {
-            format!("simulator, scenario {scenario}")
-        }
-        crate::backend::CellMode::Hardware { port } => format!("cell on {port}"),
-    };
+    let cell = cell_text(mode);
     let _ = writeln!(
         s,
         "Laser-focus calibration — {} method — {cell}",
         r.method.name()
     );
     let _ = writeln!(s, "  laser tool (x y z yaw pitch roll, mm/deg)");
-    let _ = writeln!(s, "    assumed     {}", fmt6(&r.assumed_tool));
-    let _ = writeln!(s, "    calibrated  {}", fmt6(&r.calibrated_tool));
-    if let Some(t) = &r.true_tool {
-        let _ = writeln!(s, "    true        {}", fmt6(t));
-    }
+    tool_rows(
+        &mut s,
+        &r.assumed_tool,
+        &r.calibrated_tool,
+        r.true_tool.as_ref(),
+    );
     let _ = writeln!(
         s,
         "  correction V       {} µm (tool axes; z along the beam)",
