@@ -191,6 +191,107 @@ pub struct ProcedureRun {
     pub result: Option<Result<Box<ProcedureOutcome>, ProcedureError>>,
 }
 
+/// A procedure run's outcome, as the live state keeps it.
+pub type RunResult = Result<Box<ProcedureOutcome>, ProcedureError>;
+
+/// Which procedure run a panel started, and how much of it the panel has
+/// taken: a panel asks for a run ([`RunFollower::request`]), and takes its
+/// events as they arrive and its result once ([`RunFollower::take`]). A
+/// STOP pressed before the run began discards its start, and the panel stops
+/// waiting.
+#[derive(Debug, Default)]
+pub struct RunFollower {
+    /// `live.runs` when the start was sent (the run is the next one).
+    requested: Option<u64>,
+    /// `live.last_stop` when the start was sent.
+    stop_at_request: Option<f64>,
+    /// The run this panel started.
+    run: Option<u64>,
+    /// Events of that run already taken.
+    cursor: usize,
+    /// Its result was taken.
+    finished: bool,
+}
+
+impl RunFollower {
+    /// The panel has just sent a start.
+    pub fn request(&mut self, live: &LiveState) {
+        self.requested = Some(live.runs);
+        self.stop_at_request = live.last_stop_time();
+        self.run = None;
+    }
+
+    /// A start was sent and its run has not begun.
+    #[must_use]
+    pub fn waiting(&self) -> bool {
+        self.requested.is_some()
+    }
+
+    /// This panel's run is under way.
+    #[must_use]
+    pub fn running(&self, live: &LiveState) -> bool {
+        self.run == Some(live.runs) && live.busy()
+    }
+
+    /// A run was started by this panel (running or ended).
+    #[must_use]
+    pub fn started(&self) -> bool {
+        self.run.is_some()
+    }
+
+    /// Its result was taken.
+    #[must_use]
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+
+    /// Forget the run (the panel shows something else now).
+    pub fn forget(&mut self) {
+        self.run = None;
+    }
+
+    /// The events of this panel's run (procedure `name`) not taken yet, and
+    /// its result the first time it is there; `None` when the current run
+    /// is not this panel's.
+    pub fn take<'a>(
+        &mut self,
+        live: &'a LiveState,
+        name: &str,
+    ) -> Option<(&'a [ProcedureEvent], Option<&'a RunResult>)> {
+        if self.requested == Some(live.runs)
+            && live.last_stop_time() != self.stop_at_request
+            && !live.busy()
+        {
+            // STOP was pressed before the procedure began: its start was discarded.
+            self.requested = None;
+        }
+        let p = live.procedure.as_ref()?;
+        if let Some(r0) = self.requested
+            && live.runs > r0
+            && p.name == name
+        {
+            self.requested = None;
+            self.run = Some(live.runs);
+            self.cursor = 0;
+            self.finished = false;
+        }
+        if self.run != Some(live.runs) || p.name != name {
+            return None;
+        }
+        let new = p.events.get(self.cursor..).unwrap_or_default();
+        self.cursor = p.events.len();
+        let result = if self.finished {
+            None
+        } else {
+            p.result.as_ref()
+        };
+        if result.is_some() {
+            self.finished = true;
+        }
+        Some((new, result))
+    }
+}
+
 /// Everything the GUI knows about the cell now.
 #[derive(Debug)]
 pub struct LiveState {
@@ -302,6 +403,12 @@ impl LiveState {
     #[must_use]
     pub fn busy(&self) -> bool {
         self.procedure.as_ref().is_some_and(|p| p.running)
+    }
+
+    /// When the last STOP was executed (s since 1970), if ever.
+    #[must_use]
+    pub fn last_stop_time(&self) -> Option<f64> {
+        self.last_stop.map(|(t, _)| t)
     }
 
     /// May the operator move the robot now? `Err` says why not.
@@ -501,6 +608,51 @@ mod tests {
         assert_eq!(h.lost, 100);
         assert_eq!(h.ys.len(), 300);
         assert!((h.rate_hz() - 200.0).abs() < 1.0, "{}", h.rate_hz());
+    }
+
+    #[test]
+    fn a_follower_takes_its_own_runs_events_once_and_its_result_once() {
+        let mut live = LiveState::new(TimeSource::Fixed { start_unix_s: 0.0 });
+        let log = |m: &str| ProcedureEvent::Log { message: m.into() };
+        let mut mine = RunFollower::default();
+        mine.request(&live);
+        assert!(mine.waiting() && !mine.started());
+        live.apply(Event::Started { name: "teach" });
+        live.apply(Event::Procedure(log("a")));
+        let (events, result) = mine.take(&live, "teach").expect("my run");
+        assert_eq!(events.len(), 1);
+        assert!(result.is_none() && mine.running(&live) && !mine.waiting());
+        // Nothing new: nothing taken twice.
+        assert!(mine.take(&live, "teach").expect("my run").0.is_empty());
+        live.apply(Event::Procedure(log("b")));
+        live.apply(Event::Finished {
+            name: "teach",
+            result: Err(ProcedureError::Stopped),
+        });
+        let (events, result) = mine.take(&live, "teach").expect("my run");
+        assert_eq!(events.len(), 1);
+        assert!(matches!(result, Some(Err(ProcedureError::Stopped))));
+        assert!(mine.finished() && !mine.running(&live));
+        assert!(
+            mine.take(&live, "teach").expect("my run").1.is_none(),
+            "result once"
+        );
+        // Another panel's run (or one nobody here started) is not mine.
+        live.apply(Event::Started { name: "replay" });
+        assert!(mine.take(&live, "teach").is_none());
+        let mut other = RunFollower::default();
+        assert!(other.take(&live, "replay").is_none());
+        // A STOP before a requested run began: the start was discarded.
+        live.apply(Event::Finished {
+            name: "replay",
+            result: Err(ProcedureError::Stopped),
+        });
+        other.request(&live);
+        live.apply(Event::Stopped {
+            latency: Duration::from_millis(1),
+        });
+        assert!(other.take(&live, "replay").is_none());
+        assert!(!other.waiting(), "no longer waiting for a discarded start");
     }
 
     #[test]

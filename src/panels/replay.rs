@@ -16,6 +16,7 @@ use super::path_plots::{ReplaySeries, facts, replay_series};
 use super::teach::TeachPanel;
 use crate::app::actions::Action;
 use crate::app::dialogs::{DialogKind, DialogSpec};
+use crate::app::live::RunFollower;
 use crate::app::theme::Status;
 use crate::app::widgets::{card_sized, muted, num, pill, stop_button};
 use crate::backend::cell::ToolKind;
@@ -60,13 +61,8 @@ pub struct ReplayPanel {
     loaded: Option<(PathBuf, PathFile)>,
     load_error: Option<String>,
     confirm_move: bool,
-    requested: Option<u64>,
-    /// `live.last_stop` when the start was sent: a STOP after it discards a
-    /// start still queued, so the panel stops waiting for it.
-    stop_at_request: Option<f64>,
-    run: Option<u64>,
-    cursor: usize,
-    finished: bool,
+    /// The run this panel started.
+    follow: RunFollower,
     /// The run's readings, as they arrive.
     live: Vec<LiveReading>,
     arc_span_mm: f64,
@@ -112,30 +108,10 @@ impl ReplayPanel {
     }
 
     fn follow(&mut self, cx: &PanelContext<'_>) {
-        let live = cx.live;
-        if self.requested == Some(live.runs)
-            && live_stop(live) != self.stop_at_request
-            && !live.busy()
-        {
-            // STOP was pressed before the procedure began: its start was discarded.
-            self.requested = None;
-        }
-        let Some(p) = live.procedure.as_ref() else {
+        let Some((events, result)) = self.follow.take(cx.live, REPLAY_NAME) else {
             return;
         };
-        if let Some(r0) = self.requested
-            && live.runs > r0
-            && p.name == REPLAY_NAME
-        {
-            self.requested = None;
-            self.run = Some(live.runs);
-            self.cursor = 0;
-            self.finished = false;
-        }
-        if self.run != Some(live.runs) || p.name != REPLAY_NAME {
-            return;
-        }
-        for e in p.events.iter().skip(self.cursor) {
+        for e in events {
             if let ProcedureEvent::Replay {
                 arc_mm,
                 reading,
@@ -153,12 +129,7 @@ impl ReplayPanel {
                 });
             }
         }
-        self.cursor = p.events.len();
-        if self.finished {
-            return;
-        }
-        if let Some(result) = &p.result {
-            self.finished = true;
+        if let Some(result) = result {
             match result {
                 Ok(o) => {
                     if let ProcedureOutcome::Replay(r) = o.as_ref() {
@@ -223,7 +194,7 @@ impl ReplayPanel {
     ) {
         let p = cx.palette;
         let live = cx.live;
-        let running = self.run == Some(live.runs) && live.busy();
+        let running = self.follow.running(live);
         card_sized(ui, &p, "Replay a path", Vec2::new(w, 0.0), |ui| {
             ui.add_enabled_ui(!running, |ui| {
                 egui::Grid::new("replay-settings")
@@ -346,7 +317,7 @@ impl ReplayPanel {
                 ui.label(RichText::new("2").strong().color(p.info));
                 if ui
                     .add_enabled(
-                        can && self.requested.is_none(),
+                        can && !self.follow.waiting(),
                         Button::new(RichText::new(RUN_LABEL).strong()),
                     )
                     .on_hover_text("Visit every location and judge it against the ±ε band")
@@ -369,9 +340,7 @@ impl ReplayPanel {
                     cx.act(Action::Send(Command::Start(ProcedureRequest::Replay(
                         Box::new(params),
                     ))));
-                    self.requested = Some(live.runs);
-                    self.stop_at_request = live_stop(cx.live);
-                    self.run = None;
+                    self.follow.request(cx.live);
                     self.live.clear();
                     self.report = None;
                     self.error = None;
@@ -617,9 +586,4 @@ fn tool_name(t: ToolKind) -> &'static str {
 fn is_operator(e: &crate::backend::procedure::ProcedureError) -> bool {
     use crate::backend::procedure::ProcedureError as E;
     matches!(e, E::Declined(_) | E::Stopped | E::Aborted)
-}
-
-/// When the last STOP was executed (s since 1970), if ever.
-fn live_stop(live: &crate::app::live::LiveState) -> Option<f64> {
-    live.last_stop.map(|(t, _)| t)
 }

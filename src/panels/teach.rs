@@ -26,6 +26,7 @@ use super::PanelContext;
 use super::path_plots::{Projection, ProjectionData, facts, projection};
 use crate::app::actions::Action;
 use crate::app::dialogs::{DialogKind, DialogSpec};
+use crate::app::live::RunFollower;
 use crate::app::theme::{Palette, Status};
 use crate::app::view3d::{Camera, Scene, View3d};
 use crate::app::widgets::{card_sized, muted, num, pill, stop_button};
@@ -96,17 +97,8 @@ struct FoundJournal {
 #[derive(Debug, Default)]
 #[allow(clippy::struct_excessive_bools)] // independent switches of the panel
 pub struct TeachPanel {
-    /// `live.runs` when this panel sent the start (the run is the next one).
-    requested: Option<u64>,
-    /// `live.last_stop` when the start was sent: a STOP after it discards a
-    /// start still queued, so the panel stops waiting for it.
-    stop_at_request: Option<f64>,
     /// The run this panel started.
-    run: Option<u64>,
-    /// Events of that run already taken.
-    cursor: usize,
-    /// Its result was taken.
-    finished: bool,
+    follow: RunFollower,
     /// The locations as taught, in order.
     stops: Vec<TaughtPoint>,
     /// The latest sensor reading of the run.
@@ -168,30 +160,10 @@ impl TeachPanel {
 
     /// Take the events of the run this panel started.
     fn follow(&mut self, cx: &mut PanelContext<'_>) {
-        let live = cx.live;
-        if self.requested == Some(live.runs)
-            && live_stop(live) != self.stop_at_request
-            && !live.busy()
-        {
-            // STOP was pressed before the procedure began: its start was discarded.
-            self.requested = None;
-        }
-        let Some(p) = live.procedure.as_ref() else {
+        let Some((events, result)) = self.follow.take(cx.live, TEACH_NAME) else {
             return;
         };
-        if let Some(r0) = self.requested
-            && live.runs > r0
-            && p.name == TEACH_NAME
-        {
-            self.requested = None;
-            self.run = Some(live.runs);
-            self.cursor = 0;
-            self.finished = false;
-        }
-        if self.run != Some(live.runs) || p.name != TEACH_NAME {
-            return;
-        }
-        for e in p.events.iter().skip(self.cursor) {
+        for e in events {
             match e {
                 ProcedureEvent::Taught {
                     index,
@@ -217,14 +189,9 @@ impl TeachPanel {
                 _ => {}
             }
         }
-        self.cursor = p.events.len();
-        if self.finished {
-            return;
-        }
-        let Some(result) = &p.result else {
+        let Some(result) = result else {
             return;
         };
-        self.finished = true;
         self.scanned = None;
         match result {
             Ok(outcome) => {
@@ -438,7 +405,7 @@ impl TeachPanel {
                 self.stops = rec.points;
                 self.report = None;
                 self.error = None;
-                self.run = None;
+                self.follow.forget();
                 self.reading = None;
                 self.path = Some(TaughtPath {
                     origin: format!("recovered from {}", j.display()),
@@ -472,7 +439,7 @@ impl TeachPanel {
     ) {
         let p = cx.palette;
         let live = cx.live;
-        let running = self.run == Some(live.runs) && live.busy();
+        let running = self.follow.running(live);
         let start = live.connection().and_then(|c| c.layout.teach_start);
         card_sized(ui, &p, "Teach the seam", Vec2::new(w, 0.0), |ui| {
             ui.add_enabled_ui(!running, |ui| {
@@ -586,7 +553,7 @@ impl TeachPanel {
             // Step 2: teach.
             ui.horizontal(|ui| {
                 ui.label(RichText::new("2").strong().color(p.info));
-                let can = live.can_jog().is_ok() && self.requested.is_none();
+                let can = live.can_jog().is_ok() && !self.follow.waiting();
                 if ui
                     .add_enabled(can, Button::new(RichText::new(START_LABEL).strong()))
                     .on_hover_text("Center on the seam, then follow it and store every location")
@@ -712,9 +679,7 @@ impl TeachPanel {
         cx.act(Action::Send(Command::Start(ProcedureRequest::Teach(
             Box::new(params),
         ))));
-        self.requested = Some(cx.live.runs);
-        self.stop_at_request = live_stop(cx.live);
-        self.run = None;
+        self.follow.request(cx.live);
         self.stops.clear();
         self.reading = None;
         self.report = None;
@@ -729,7 +694,7 @@ impl TeachPanel {
     fn live_card(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>, w: f32) {
         let p = cx.palette;
         let live = cx.live;
-        let running = self.run == Some(live.runs) && live.busy();
+        let running = self.follow.running(live);
         if !running && (self.report.is_some() || self.path.is_some()) {
             // The result card says it all (and needs the room).
             return;
@@ -922,7 +887,7 @@ impl TeachPanel {
         let path: Vec<[f64; 3]> = self
             .path
             .as_ref()
-            .filter(|_| self.run.is_none() || self.finished)
+            .filter(|_| !self.follow.started() || self.follow.finished())
             .map(|tp| {
                 tp.file
                     .points
@@ -1003,7 +968,7 @@ impl TeachPanel {
         let live = cx.live;
         let model = live.model();
         let snap = live.snapshot.as_deref();
-        let running = self.run == Some(live.runs) && live.busy();
+        let running = self.follow.running(live);
         // While teaching, the robot is drawn where the procedure put the
         // sensor: flange = TCP : TOOL⁻¹, joints by inverse kinematics.
         if running
@@ -1120,11 +1085,6 @@ fn default_stem(f: &PathFile) -> String {
 fn is_operator(e: &crate::backend::procedure::ProcedureError) -> bool {
     use crate::backend::procedure::ProcedureError as E;
     matches!(e, E::Declined(_) | E::Stopped | E::Aborted)
-}
-
-/// When the last STOP was executed (s since 1970), if ever.
-fn live_stop(live: &crate::app::live::LiveState) -> Option<f64> {
-    live.last_stop.map(|(t, _)| t)
 }
 
 #[cfg(test)]
