@@ -3,6 +3,7 @@
 
 pub mod export;
 pub mod import;
+pub mod output;
 pub mod path;
 pub mod tool;
 
@@ -183,21 +184,13 @@ pub(crate) fn write_json<T: serde::Serialize>(
     path: &std::path::Path,
     value: &T,
 ) -> Result<(), FileError> {
-    use std::io::Write;
-    let shown = path.display().to_string();
-    let io = |source| FileError::Io {
+    let mut text = serde_json::to_string_pretty(value).map_err(|e| FileError::Io {
         action: "writing",
-        path: shown.clone(),
-        source,
-    };
-    let text = serde_json::to_string_pretty(value).map_err(|e| io(std::io::Error::other(e)))?;
-    let tmp = path.with_extension("tmp~");
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(text.as_bytes()).map_err(io)?;
-    f.write_all(b"\n").map_err(io)?;
-    f.sync_all().map_err(io)?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(io)
+        path: path.display().to_string(),
+        source: std::io::Error::other(e),
+    })?;
+    text.push('\n');
+    output::write_atomic(path, text.as_bytes())
 }
 
 /// Check an RFC 3339 date-time (`2026-12-13T14:05:09Z`, fractions of a second
