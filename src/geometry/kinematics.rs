@@ -149,8 +149,10 @@ impl RobotModel {
             forearm_mm: 450.0,
             flange_mm: 85.0,
             joint_offset_deg: [0.0, 90.0, -90.0, 0.0, 0.0, 0.0],
-            joint_min_deg: [-160.0, -137.5, -142.5, -270.0, -105.0, -270.0],
-            joint_max_deg: [160.0, 137.5, 142.5, 270.0, 120.0, 270.0],
+            // SPEC §1: the datasheet's J2 ±137.5° and J3 ±142.5° are about the
+            // straight-up arm, READY = (0, −90, 90, 0, 0, 0) in this convention.
+            joint_min_deg: [-160.0, -227.5, -52.5, -270.0, -105.0, -270.0],
+            joint_max_deg: [160.0, 47.5, 232.5, 270.0, 120.0, 270.0],
             max_speed_deg_s: [356.0, 356.0, 296.0, 409.0, 480.0, 1125.0],
         }
     }
@@ -226,7 +228,7 @@ impl RobotModel {
         self.base.iter().all(|v| *v == 0.0)
     }
 
-    fn base_location(&self) -> Location {
+    pub(crate) fn base_location(&self) -> Location {
         // Most robots (the RX90 in V+) have the world at the base: skip the trigonometry.
         if self.base_is_identity() {
             Location::identity()
@@ -578,21 +580,34 @@ mod tests {
     }
 
     #[test]
-    fn readout_joints_are_past_the_joint3_limit() {
-        // The controller readout has q3 = 143.465°, just outside SPEC §1's ±142.5°:
-        // IK must not offer that configuration, only the ones inside the limits.
+    fn readout_joints_are_inside_the_v_plus_ranges() {
+        // The controller readout of SPEC §1 (q3 = 143.465°) is a posture the
+        // real RX90 took, so it must be inside the model's limits, and inverse
+        // kinematics must offer it among its configurations.
         let m = RobotModel::rx90();
         let q = [0.0, -74.145, 143.465, 53.879, 54.867, -0.005];
-        assert!(!m.within_limits(&q));
+        assert!(m.within_limits(&q));
         let target = m.forward(&q);
         let all = m
             .inverse_all(&target, &q)
-            .expect("other configurations reach it");
-        assert!(!all.is_empty());
+            .expect("the readout is reachable");
+        assert!(
+            all.iter()
+                .any(|s| (0..6).all(|j| (s[j] - q[j]).abs() < 1e-6)),
+            "{all:?}"
+        );
         for s in &all {
             assert!(m.within_limits(s));
             assert!(m.forward(s).approx_eq(&target, 1e-9, 1e-12));
         }
+        // READY, the arm straight up, is inside too, and the datasheet's
+        // ±137.5° / ±142.5° about it are the limits of J2 and J3.
+        let ready = [0.0, -90.0, 90.0, 0.0, 0.0, 0.0];
+        assert!(m.within_limits(&ready));
+        assert!((m.joint_max_deg[1] - (ready[1] + 137.5)).abs() < 1e-12);
+        assert!((m.joint_min_deg[1] - (ready[1] - 137.5)).abs() < 1e-12);
+        assert!((m.joint_max_deg[2] - (ready[2] + 142.5)).abs() < 1e-12);
+        assert!((m.joint_min_deg[2] - (ready[2] - 142.5)).abs() < 1e-12);
     }
 
     #[test]

@@ -4,6 +4,8 @@
 pub mod expr;
 pub mod kinematics;
 pub mod location;
+pub mod posture;
 
 pub use kinematics::{Joints, KinematicsError, RobotModel};
 pub use location::{FrameError, Location, Pose6};
+pub use posture::{ArmConfig, Margin};

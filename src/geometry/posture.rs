@@ -1,0 +1,600 @@
+//! Arm configurations (V+'s LEFTY/RIGHTY, ABOVE/BELOW, FLIP/NOFLIP) and the
+//! joint margins by which a motion planner chooses between them.
+//!
+//! A 6R arm with a spherical wrist reaches most locations in up to eight
+//! configurations, each also with the other turns of J4 and J6 where their
+//! ±270° ranges allow. Which one the robot is in decides how far every joint
+//! is from its limit and from the wrist singularity (q5 = 0) — and so whether
+//! a whole pose set (a calibration's tilts, a seam) can be visited without a
+//! change of configuration. This module names the configurations, measures
+//! the margins, and chooses one posture for a whole plan ([`plan_posture`]):
+//! every pose solved in every configuration, each family followed from pose
+//! to pose by continuity, the one whose worst pose keeps the largest margin
+//! wins. `crate::backend::motion` moves the robot by it.
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use super::kinematics::{Joints, KinematicsError, RobotModel};
+use super::location::Location;
+
+/// The three binary choices of an anthropomorphic arm, as V+ names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct ArmConfig {
+    /// RIGHTY (`true`) or LEFTY: the wrist centre in front of joint 1's axis
+    /// in the arm's plane (reaching forward) or behind it (over the back).
+    pub righty: bool,
+    /// ABOVE (`true`) or BELOW: the elbow above or below the line from the
+    /// shoulder to the wrist centre.
+    pub above: bool,
+    /// FLIP (`true`: q5 < 0) or NOFLIP.
+    pub flip: bool,
+}
+
+impl ArmConfig {
+    /// The configuration the joints `q` put the arm in.
+    #[must_use]
+    pub fn of(model: &RobotModel, q: &Joints) -> Self {
+        let [_, shoulder, elbow, wrist, _] = model.link_points(q);
+        let t1 = (q[0] + model.joint_offset_deg[0]).to_radians();
+        let b = model.base_location();
+        // The arm plane: horizontal direction h of joint 1, and the base's z.
+        let base_rot = b.rotation();
+        let h = base_rot * nalgebra::Vector3::new(t1.cos(), t1.sin(), 0.0);
+        let up = base_rot * nalgebra::Vector3::z();
+        let sw = wrist - shoulder;
+        let se = elbow - shoulder;
+        let righty = sw.dot(&h) >= 0.0;
+        // The normal of the shoulder–wrist line in the arm plane, pointing up.
+        let (a, c) = (sw.dot(&h), sw.dot(&up));
+        let mut n = (-c, a);
+        if n.1 < 0.0 || (n.1 == 0.0 && n.0 < 0.0) {
+            n = (-n.0, -n.1);
+        }
+        let above = se.dot(&h) * n.0 + se.dot(&up) * n.1 >= 0.0;
+        Self {
+            righty,
+            above,
+            flip: q[4] < 0.0,
+        }
+    }
+
+    /// The V+ keywords, e.g. `RIGHTY ABOVE NOFLIP`.
+    #[must_use]
+    pub fn vplus_keywords(&self) -> [&'static str; 3] {
+        [
+            if self.righty { "RIGHTY" } else { "LEFTY" },
+            if self.above { "ABOVE" } else { "BELOW" },
+            if self.flip { "FLIP" } else { "NOFLIP" },
+        ]
+    }
+}
+
+impl fmt::Display for ArmConfig {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.vplus_keywords().join(" "))
+    }
+}
+
+/// How far a posture is from trouble: every joint from its limits, and the
+/// wrist from its singularity.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Margin {
+    /// The smallest distance of a joint from one of its limits (deg).
+    pub joint_deg: f64,
+    /// Which joint that is (1-based).
+    pub joint: usize,
+    /// |q5|: the distance from the wrist singularity (deg).
+    pub wrist_deg: f64,
+}
+
+impl Margin {
+    /// The margins of joints `q`.
+    #[must_use]
+    pub fn of(model: &RobotModel, q: &Joints) -> Self {
+        let mut joint_deg = f64::INFINITY;
+        let mut joint = 1;
+        for j in 0..6 {
+            let m = (q[j] - model.joint_min_deg[j]).min(model.joint_max_deg[j] - q[j]);
+            if m < joint_deg {
+                joint_deg = m;
+                joint = j + 1;
+            }
+        }
+        Self {
+            joint_deg,
+            joint,
+            wrist_deg: q[4].abs(),
+        }
+    }
+
+    /// The smaller of the two margins (deg): what a planner maximises.
+    #[must_use]
+    pub fn score_deg(&self) -> f64 {
+        self.joint_deg.min(self.wrist_deg)
+    }
+
+    /// The worse of two margins, component by component.
+    #[must_use]
+    pub fn min(self, other: Self) -> Self {
+        let (joint_deg, joint) = if other.joint_deg < self.joint_deg {
+            (other.joint_deg, other.joint)
+        } else {
+            (self.joint_deg, self.joint)
+        };
+        Self {
+            joint_deg,
+            joint,
+            wrist_deg: self.wrist_deg.min(other.wrist_deg),
+        }
+    }
+
+    /// No margin yet (the identity of [`Margin::min`]).
+    #[must_use]
+    pub fn unbounded() -> Self {
+        Self {
+            joint_deg: f64::INFINITY,
+            joint: 1,
+            wrist_deg: f64::INFINITY,
+        }
+    }
+}
+
+impl fmt::Display for Margin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "J{} {:.1}° from its limit, |q5| ≥ {:.1}°",
+            self.joint, self.joint_deg, self.wrist_deg
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Choosing one posture for a whole plan.
+
+/// A posture at least this far from every limit and |q5| is comfortable
+/// (the workspace issue's bar: all joints ≥ 10° from their limits, |q5| ≥ 10°).
+pub const COMFORT_DEG: f64 = 10.0;
+
+/// Below this margin (deg) a pose is not planned at all: the guard's path
+/// samples and the robot's own errors need some room.
+pub const MIN_MARGIN_DEG: f64 = 1.0;
+
+/// How the poses of a plan follow each other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Chain {
+    /// Every pose is visited from the first one (a calibration's tilts about
+    /// one centred pose): each solution is the one nearest the first's.
+    Star,
+    /// The poses follow each other (a seam): each solution is the one nearest
+    /// the previous pose's.
+    Sequence,
+}
+
+/// The posture chosen for a plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PosturePlan {
+    /// The arm configuration, held over the whole plan.
+    pub config: ArmConfig,
+    /// The joints at every pose, in order.
+    pub joints: Vec<Joints>,
+    /// The worst margin over the plan.
+    pub margin: Margin,
+    /// The pose (0-based) where that worst margin is.
+    pub worst_pose: usize,
+}
+
+impl PosturePlan {
+    /// Is every pose comfortably inside the limits (≥ [`COMFORT_DEG`])?
+    #[must_use]
+    pub fn comfortable(&self) -> bool {
+        self.margin.score_deg() >= COMFORT_DEG
+    }
+}
+
+/// Why no posture reaches a plan.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PostureError {
+    /// A pose no configuration reaches at all.
+    #[error("pose {index} is unreachable in every configuration: {reason}")]
+    Unreachable {
+        /// The pose (0-based).
+        index: usize,
+        /// The kinematics' reason, with its numbers.
+        reason: KinematicsError,
+    },
+    /// Each pose is reachable, but no single configuration reaches them all.
+    #[error(
+        "no arm configuration reaches every pose: the best ({config}) fails at pose {index}, where {detail}"
+    )]
+    NoCommonConfiguration {
+        /// The configuration that went furthest.
+        config: ArmConfig,
+        /// The first pose it cannot reach (0-based).
+        index: usize,
+        /// What stops it there (the joint and its value, or the wrist).
+        detail: String,
+    },
+}
+
+impl PostureError {
+    /// The pose (0-based) the error is about.
+    #[must_use]
+    pub fn pose_index(&self) -> usize {
+        match self {
+            Self::Unreachable { index, .. } | Self::NoCommonConfiguration { index, .. } => *index,
+        }
+    }
+}
+
+/// The solution of `flange` in configuration `config` nearest to `near`
+/// (sum of squared joint differences), if any is within the limits.
+#[must_use]
+pub fn solution_in(
+    model: &RobotModel,
+    flange: &Location,
+    config: ArmConfig,
+    near: &Joints,
+) -> Option<Joints> {
+    let all = model.inverse_all(flange, near).ok()?;
+    all.into_iter()
+        .filter(|q| ArmConfig::of(model, q) == config)
+        .min_by(|a, b| distance2(a, near).total_cmp(&distance2(b, near)))
+}
+
+fn distance2(a: &Joints, b: &Joints) -> f64 {
+    (0..6).map(|j| (a[j] - b[j]).powi(2)).sum()
+}
+
+/// Follow the posture seeded by `seed` (the solution at pose 0) over every
+/// pose: the joints, or the first pose it cannot reach with [`MIN_MARGIN_DEG`].
+fn follow(
+    model: &RobotModel,
+    flanges: &[Location],
+    seed: &Joints,
+    chain: Chain,
+) -> Result<(Vec<Joints>, Margin, usize), (usize, String)> {
+    let config = ArmConfig::of(model, seed);
+    let mut joints = Vec::with_capacity(flanges.len());
+    let mut margin = Margin::unbounded();
+    let mut worst = 0;
+    let mut prev = *seed;
+    for (i, f) in flanges.iter().enumerate() {
+        let near = match chain {
+            Chain::Star => *seed,
+            Chain::Sequence => prev,
+        };
+        let q = if i == 0 {
+            *seed
+        } else {
+            solution_in(model, f, config, &near).ok_or_else(|| {
+                (
+                    i,
+                    match model.inverse_all(f, &near) {
+                        Err(e) => e.to_string(),
+                        Ok(_) => format!("only other configurations than {config} reach it"),
+                    },
+                )
+            })?
+        };
+        // Within one family the J4/J6 turn must not jump (a wrist flip through
+        // q5 = 0 shows as a half-turn of J4 and J6).
+        if chain == Chain::Sequence && i > 0 {
+            for j in [3, 5] {
+                if (q[j] - prev[j]).abs() > 90.0 {
+                    return Err((
+                        i,
+                        format!(
+                            "J{} would turn {:.0}° between two neighbouring poses",
+                            j + 1,
+                            (q[j] - prev[j]).abs()
+                        ),
+                    ));
+                }
+            }
+        }
+        let m = Margin::of(model, &q);
+        if m.score_deg() < MIN_MARGIN_DEG {
+            return Err((i, format!("{m} in {config}")));
+        }
+        if m.score_deg() < margin.score_deg() {
+            worst = i;
+        }
+        margin = margin.min(m);
+        joints.push(q);
+        prev = q;
+    }
+    Ok((joints, margin, worst))
+}
+
+/// The posture that reaches every TCP pose of `poses` (with `tool` on the
+/// flange) with the largest worst-case margin. Ties go to the posture nearest
+/// `reference` (the robot's joints now).
+///
+/// # Errors
+/// [`PostureError`] naming the pose no posture reaches, and why.
+pub fn plan_posture(
+    model: &RobotModel,
+    tool: &Location,
+    poses: &[Location],
+    reference: &Joints,
+    chain: Chain,
+) -> Result<PosturePlan, PostureError> {
+    let tool_inv = tool.inverse();
+    let flanges: Vec<Location> = poses.iter().map(|p| *p * tool_inv).collect();
+    let Some(first) = flanges.first() else {
+        return Err(PostureError::Unreachable {
+            index: 0,
+            reason: KinematicsError::NonFinite,
+        });
+    };
+    // Every pose must be reachable on its own; the first failure is the reason.
+    for (index, f) in flanges.iter().enumerate() {
+        if let Err(reason) = model.inverse_all(f, reference) {
+            return Err(PostureError::Unreachable { index, reason });
+        }
+    }
+    let seeds = model
+        .inverse_all(first, reference)
+        .map_err(|reason| PostureError::Unreachable { index: 0, reason })?;
+    let mut best: Option<(PosturePlan, f64)> = None;
+    let mut furthest: Option<(ArmConfig, usize, String)> = None;
+    for seed in &seeds {
+        match follow(model, &flanges, seed, chain) {
+            Ok((joints, margin, worst_pose)) => {
+                let travel = distance2(seed, reference);
+                let better = best.as_ref().is_none_or(|(b, t)| {
+                    let (s, bs) = (margin.score_deg(), b.margin.score_deg());
+                    s > bs + 1e-9 || ((s - bs).abs() <= 1e-9 && travel < *t)
+                });
+                if better {
+                    best = Some((
+                        PosturePlan {
+                            config: ArmConfig::of(model, seed),
+                            joints,
+                            margin,
+                            worst_pose,
+                        },
+                        travel,
+                    ));
+                }
+            }
+            Err((index, detail)) => {
+                if furthest.as_ref().is_none_or(|f| index > f.1) {
+                    furthest = Some((ArmConfig::of(model, seed), index, detail));
+                }
+            }
+        }
+    }
+    if let Some((plan, _)) = best {
+        return Ok(plan);
+    }
+    let (config, index, detail) =
+        furthest.unwrap_or((ArmConfig::of(model, reference), 0, String::new()));
+    Err(PostureError::NoCommonConfiguration {
+        config,
+        index,
+        detail,
+    })
+}
+
+/// The best single solution for one pose: the configuration with the largest
+/// margin, ties to the one nearest `reference`.
+#[must_use]
+pub fn best_solution(model: &RobotModel, flange: &Location, reference: &Joints) -> Option<Joints> {
+    let all = model.inverse_all(flange, reference).ok()?;
+    all.into_iter().max_by(|a, b| {
+        let (ma, mb) = (
+            Margin::of(model, a).score_deg(),
+            Margin::of(model, b).score_deg(),
+        );
+        ma.total_cmp(&mb)
+            .then_with(|| distance2(b, reference).total_cmp(&distance2(a, reference)))
+    })
+}
+
+/// The arm configuration of every location of a path, as the planner takes
+/// them: one posture for as long a stretch as one posture holds (the largest
+/// margin, started from READY), then the next stretch from where the last
+/// ended — where teaching and replay re-configure. `None` for a location no
+/// configuration reaches. For the V+ and VAL3 exports, so the controller
+/// replays the path in the same posture.
+#[must_use]
+pub fn path_configurations(
+    model: &RobotModel,
+    tool: &Location,
+    points: &[Location],
+) -> Vec<Option<ArmConfig>> {
+    let mut out = Vec::with_capacity(points.len());
+    let mut reference: Joints = [0.0, -90.0, 90.0, 0.0, 0.0, 0.0];
+    let mut k = 0;
+    while k < points.len() {
+        let rest = &points[k..];
+        let plan = match plan_posture(model, tool, rest, &reference, Chain::Sequence) {
+            Ok(p) => Ok(p),
+            Err(e) if e.pose_index() > 0 => plan_posture(
+                model,
+                tool,
+                &rest[..e.pose_index()],
+                &reference,
+                Chain::Sequence,
+            ),
+            Err(e) => Err(e),
+        };
+        match plan {
+            Ok(p) => {
+                out.extend(std::iter::repeat_n(Some(p.config), p.joints.len()));
+                k += p.joints.len().max(1);
+                if let Some(q) = p.joints.last() {
+                    reference = *q;
+                }
+            }
+            Err(_) => {
+                out.push(None);
+                k += 1;
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Location;
+
+    #[test]
+    fn the_eight_configurations_of_one_location_are_told_apart() {
+        let m = RobotModel::rx90();
+        // The flange 200 mm below the shoulder, pointing down: within the
+        // limits the arm reaches it ABOVE (FLIP and NOFLIP) and BELOW
+        // (NOFLIP only: FLIP would need q5 = −118.7°, past −105°).
+        let target = Location::trans(700.0, 0.0, -200.0, 0.0, 180.0, 0.0);
+        let all = m.inverse_all(&target, &[0.0; 6]).expect("reachable");
+        let mut seen = std::collections::HashSet::new();
+        for q in &all {
+            seen.insert(ArmConfig::of(&m, q));
+        }
+        assert!(seen.len() >= 3, "{seen:?}");
+        assert!(seen.iter().any(|c| c.above) && seen.iter().any(|c| !c.above));
+        assert!(seen.iter().any(|c| c.flip) && seen.iter().any(|c| !c.flip));
+        // Elbow up over the table: the elbow above the shoulder–wrist line.
+        for q in &all {
+            let c = ArmConfig::of(&m, q);
+            let [_, s, e, w, _] = m.link_points(q);
+            if c.righty {
+                // Reaching forward, the wrist is in front of the base axis.
+                assert!(w.x * q[0].to_radians().cos() + w.y * q[0].to_radians().sin() > 0.0);
+            }
+            // ABOVE means the elbow is higher than the straight line from the
+            // shoulder to the wrist at the elbow's horizontal position, when
+            // the arm reaches out horizontally enough for that to be defined.
+            let d = w - s;
+            let horiz = |v: &nalgebra::Vector3<f64>| (v.x * v.x + v.y * v.y).sqrt();
+            if horiz(&d) > 100.0 && c.righty {
+                let f = horiz(&(e - s)) / horiz(&d);
+                let line_z = s.z + f * d.z;
+                assert_eq!(e.z > line_z, c.above, "{q:?}");
+            }
+            assert_eq!(c.flip, q[4] < 0.0);
+        }
+    }
+
+    #[test]
+    fn margins_name_the_tightest_joint() {
+        let m = RobotModel::rx90();
+        let q = [0.0, -90.0, 90.0, 0.0, 115.0, 0.0];
+        let mg = Margin::of(&m, &q);
+        assert_eq!(mg.joint, 5);
+        assert!((mg.joint_deg - 5.0).abs() < 1e-12);
+        assert!((mg.wrist_deg - 115.0).abs() < 1e-12);
+        assert!((mg.score_deg() - 5.0).abs() < 1e-12);
+        let near_singular = [0.0, -90.0, 90.0, 0.0, 2.0, 0.0];
+        assert!((Margin::of(&m, &near_singular).score_deg() - 2.0).abs() < 1e-12);
+        assert_eq!(ArmConfig::of(&m, &q).to_string(), "RIGHTY ABOVE NOFLIP");
+    }
+}
+
+#[cfg(test)]
+mod plan_tests {
+    use super::*;
+
+    fn tilts(base: &Location, theta: f64) -> Vec<Location> {
+        let mut v = vec![*base];
+        for a in [theta, -theta] {
+            v.push(*base * Location::rx(a));
+            v.push(*base * Location::ry(a));
+            v.push(*base * Location::rz(a));
+        }
+        v
+    }
+
+    #[test]
+    fn the_chosen_posture_reaches_every_pose_with_the_largest_margin() {
+        let model = RobotModel::rx90();
+        let tool = Location::translation(0.0, 0.0, 250.0);
+        // The shipped layout's calibration seam, along the robot's tangent.
+        let base = Location::trans(600.0, 0.0, -200.0, 90.0, 180.0, 0.0);
+        let poses = tilts(&base, 28.0);
+        let plan = plan_posture(&model, &tool, &poses, &[0.0; 6], Chain::Star).expect("reachable");
+        assert_eq!(plan.joints.len(), poses.len());
+        for (q, p) in plan.joints.iter().zip(&poses) {
+            assert!((model.forward(q) * tool).approx_eq(p, 1e-6, 1e-9));
+            assert_eq!(ArmConfig::of(&model, q), plan.config);
+        }
+        // Independent check: no seed of any other configuration does better
+        // on this pose set, worked out by brute force over every solution.
+        let tool_inv = tool.inverse();
+        for seed in model
+            .inverse_all(&(base * tool_inv), &[0.0; 6])
+            .expect("ok")
+        {
+            let c = ArmConfig::of(&model, &seed);
+            let mut worst = f64::INFINITY;
+            for p in &poses {
+                let q = solution_in(&model, &(*p * tool_inv), c, &seed);
+                worst =
+                    worst.min(q.map_or(f64::NEG_INFINITY, |q| Margin::of(&model, &q).score_deg()));
+            }
+            assert!(worst <= plan.margin.score_deg() + 1e-9, "{c}: {worst}");
+        }
+        assert!(plan.comfortable(), "{:?}", plan.margin);
+    }
+
+    #[test]
+    fn an_unreachable_pose_is_named() {
+        let model = RobotModel::rx90();
+        let tool = Location::translation(0.0, 0.0, 250.0);
+        let near = Location::trans(650.0, 0.0, -300.0, 0.0, 180.0, 0.0);
+        let far = Location::trans(1400.0, 0.0, -300.0, 0.0, 180.0, 0.0);
+        match plan_posture(&model, &tool, &[near, far], &[0.0; 6], Chain::Sequence) {
+            Err(PostureError::Unreachable { index: 1, reason }) => {
+                assert!(matches!(reason, KinematicsError::OutOfReach { .. }));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn every_location_of_a_path_gets_a_configuration_that_reaches_it() {
+        let model = RobotModel::rx90();
+        let tool = Location::translation(0.0, 0.0, 250.0);
+        // An arc about the base, 600 mm out, 100° of it: one posture holds it.
+        let points: Vec<Location> = (0..=20)
+            .map(|i| {
+                let a = -50.0 + 5.0 * f64::from(i);
+                let (s, c) = a.to_radians().sin_cos();
+                Location::trans(600.0 * c, 600.0 * s, -200.0, a + 90.0, 180.0, 0.0)
+            })
+            .collect();
+        let configs = path_configurations(&model, &tool, &points);
+        assert_eq!(configs.len(), points.len());
+        for (c, p) in configs.iter().zip(&points) {
+            let c = c.expect("reachable");
+            let q = solution_in(
+                &model,
+                &(*p * tool.inverse()),
+                c,
+                &[0.0, -90.0, 90.0, 0.0, 0.0, 0.0],
+            )
+            .expect("the configuration reaches the location");
+            assert!((model.forward(&q) * tool).approx_eq(p, 1e-6, 1e-9));
+        }
+        assert!(configs.windows(2).all(|w| w[0] == w[1]), "{configs:?}");
+        // A location out of reach gets none, the others theirs.
+        let mut with_far = points.clone();
+        with_far.insert(5, Location::trans(1500.0, 0.0, 0.0, 0.0, 180.0, 0.0));
+        let configs = path_configurations(&model, &tool, &with_far);
+        assert_eq!(configs.len(), with_far.len());
+        assert!(configs[5].is_none());
+        assert!(
+            configs
+                .iter()
+                .enumerate()
+                .all(|(i, c)| i == 5 || c.is_some())
+        );
+    }
+}
