@@ -32,6 +32,7 @@ fn codec(c: &mut Criterion) {
         kind: MotionKind::Linear,
         target: [650.0, 0.0, -600.0, 0.0, 180.0, 0.0],
         speed_mm_s: 50.0,
+        joints: None,
     }
     .encode(123)
     .expect("finite");
@@ -287,6 +288,7 @@ fn stream_share(_c: &mut Criterion) {
             kind: MotionKind::Joint,
             target: start.decompose().to_array(),
             speed_mm_s: 100.0,
+            joints: None,
         },
     );
     send(&mut port, 2, Request::Stream { rate_hz: 200.0 });

@@ -65,16 +65,30 @@ fn requests() -> Vec<Request> {
         Request::Check {
             kind: MotionKind::Joint,
             target,
+            joints: None,
         },
         Request::Move {
             kind: MotionKind::Linear,
             target,
             speed_mm_s: 250.0,
+            joints: None,
         },
         Request::Move {
             kind: MotionKind::Joint,
             target: [-1000.0, -1000.0, -700.0, -179.9999, 180.0, 180.0],
             speed_mm_s: 0.5,
+            joints: None,
+        },
+        Request::Move {
+            kind: MotionKind::Joint,
+            target,
+            speed_mm_s: 100.0,
+            joints: Some([12.0, -140.5, 120.25, -200.0, 35.0, 260.0]),
+        },
+        Request::Check {
+            kind: MotionKind::Joint,
+            target,
+            joints: Some([-12.0, -40.5, 220.25, 200.0, -35.0, -260.0]),
         },
         Request::Last,
         Request::Stop,
@@ -243,6 +257,7 @@ fn numbers_travel_with_four_decimals_and_never_as_nan() {
         kind: MotionKind::Linear,
         target: [1.000_04, 2.000_06, 3.0, 4.0, 5.0, 6.0],
         speed_mm_s: 10.0,
+        joints: None,
     };
     let (_, back) = Request::decode(&req.encode(1).expect("encodes")).expect("decodes");
     let Request::Move { target, .. } = back else {

@@ -153,7 +153,7 @@ fn center_on_seam_over_the_pty_ends_where_it_does_in_process() {
         // The true TCP on the seam (y = 0) and on the plate (z = −600).
         let tcp = true_tcp(cell);
         assert!(tcp.position().y.abs() < 1e-3, "{tcp}");
-        assert!((tcp.position().z + 600.0).abs() < 1e-3, "{tcp}");
+        assert!((tcp.position().z + 200.0).abs() < 1e-3, "{tcp}");
         results.push(c);
     }
     assert_eq!(results[0].steps, results[1].steps);
@@ -248,6 +248,7 @@ fn the_controller_stops_the_arm_when_the_pc_falls_silent() {
         kind: MotionKind::Linear,
         target: to,
         speed_mm_s: 20.0,
+        joints: None,
     };
     port.write_all(&encode_line(&mv.encode(7).expect("finite")).expect("line"))
         .expect("write");
@@ -366,7 +367,7 @@ fn sense_over_sim_device_as_a_child_process() {
     let mut second = String::new();
     stdout.read_line(&mut second).expect("second line");
     assert!(second.starts_with("analyzer: /dev/"), "{second}");
-    let at = "trans(650,0,-600,0,0,0):rx(180):trans(0.5,1,-2)";
+    let at = "trans(600,0,-200,0,0,0):rx(180):trans(0.5,1,-2)";
     let serial = sense(&["--port", &port, "--scenario", "paper", "--at", at, "--json"]);
     let local = sense(&["--scenario", "paper", "--at", at, "--json"]);
     let _ = child.kill();

@@ -101,6 +101,12 @@ pub struct MoveRequest {
     pub kind: MotionKind,
     /// Who asked, and on what basis.
     pub origin: MoveOrigin,
+    /// For a joint move: the joints to end at (V+'s precision point), so the
+    /// arm configuration and the turns of J4 and J6 are the planner's choice,
+    /// not the controller's nearest solution. They must put the TCP at
+    /// `target`. `None`: the controller picks the nearest configuration.
+    #[serde(default)]
+    pub joints: Option<Joints>,
 }
 
 impl MoveRequest {
@@ -112,6 +118,7 @@ impl MoveRequest {
             speed_mm_s,
             kind: MotionKind::Linear,
             origin: MoveOrigin::Automatic,
+            joints: None,
         }
     }
 
@@ -123,6 +130,7 @@ impl MoveRequest {
             speed_mm_s,
             kind: MotionKind::Linear,
             origin: MoveOrigin::Guided(reading),
+            joints: None,
         }
     }
 
@@ -134,6 +142,20 @@ impl MoveRequest {
             speed_mm_s,
             kind,
             origin: MoveOrigin::Operator,
+            joints: None,
+        }
+    }
+
+    /// An automatic joint move that ends at the joints `joints` (which put
+    /// the TCP at `target`): how a planner changes configuration.
+    #[must_use]
+    pub fn to_joints(target: Location, joints: Joints, speed_mm_s: f64) -> Self {
+        Self {
+            target,
+            speed_mm_s,
+            kind: MotionKind::Joint,
+            origin: MoveOrigin::Automatic,
+            joints: Some(joints),
         }
     }
 }

@@ -119,6 +119,28 @@ pub enum SafetyError {
         /// The kinematics' reason, with its numbers.
         reason: KinematicsError,
     },
+    /// The joints of a joint move do not put the TCP at its target.
+    #[error(
+        "the joints of the move put the TCP {off_mm:.4} mm and {off_deg:.4}° away from its target"
+    )]
+    JointsMismatch {
+        /// Position difference (mm).
+        off_mm: f64,
+        /// Orientation difference (deg).
+        off_deg: f64,
+    },
+    /// A joint move's sweep takes the TCP out of the workspace box.
+    #[error(
+        "the joint move takes the TCP to {axis} = {value_mm:.1} mm at {at_percent:.0} % of the way, outside the workspace"
+    )]
+    SweepOutsideWorkspace {
+        /// "x", "y" or "z".
+        axis: &'static str,
+        /// The coordinate reached.
+        value_mm: f64,
+        /// Where along the move.
+        at_percent: f64,
+    },
     /// The straight line passes a singularity or needs a configuration change.
     #[error(
         "the straight path needs joint {joint} to jump {jump_deg:.1}° at {at_percent:.0} % of its length (singularity or configuration change)"
@@ -237,15 +259,16 @@ impl<R: Robot> SafetyGuard<R> {
         let model = self.inner.model();
         let tool_inv = state.tool.inverse();
         let flange_of = |tcp: &Location| *tcp * tool_inv;
-        match req.kind {
-            MotionKind::Joint => model
+        match (req.kind, req.joints) {
+            (MotionKind::Joint, Some(q)) => self.check_joint_path(req, state, &q),
+            (MotionKind::Joint, None) => model
                 .inverse_nearest(&flange_of(&req.target), &state.joints)
                 .map(|_| ())
                 .map_err(|reason| SafetyError::PathUnreachable {
                     at_percent: 100.0,
                     reason,
                 }),
-            MotionKind::Linear => {
+            (MotionKind::Linear, _) => {
                 let dist = state.tcp.distance_mm(&req.target);
                 let angle = state.tcp.angle_to_deg(&req.target);
                 // One sample per path_check_step_mm, and per 2° of reorientation.
@@ -269,6 +292,64 @@ impl<R: Robot> SafetyGuard<R> {
                 Ok(())
             }
         }
+    }
+}
+
+impl<R: Robot> SafetyGuard<R> {
+    /// A joint move to given joints: they must be inside the limits, put the
+    /// TCP where the request says, and the joint-interpolated sweep must keep
+    /// the TCP inside the workspace box (sampled every 2° of the largest joint).
+    fn check_joint_path(
+        &self,
+        req: &MoveRequest,
+        state: &RobotState,
+        q: &Joints,
+    ) -> Result<(), SafetyError> {
+        let model = self.inner.model();
+        if q.iter().any(|v| !v.is_finite()) {
+            return Err(SafetyError::NonFinite);
+        }
+        for j in 0..6 {
+            if q[j] < model.joint_min_deg[j] || q[j] > model.joint_max_deg[j] {
+                return Err(SafetyError::PathUnreachable {
+                    at_percent: 100.0,
+                    reason: KinematicsError::JointLimit {
+                        target: req.target.decompose(),
+                        joint: j + 1,
+                        value_deg: q[j],
+                        min_deg: model.joint_min_deg[j],
+                        max_deg: model.joint_max_deg[j],
+                    },
+                });
+            }
+        }
+        let reached = model.forward(q) * state.tool;
+        let off_mm = reached.distance_mm(&req.target);
+        let off_deg = reached.angle_to_deg(&req.target);
+        if off_mm > 0.01 || off_deg > 0.01 {
+            return Err(SafetyError::JointsMismatch { off_mm, off_deg });
+        }
+        let travel = (0..6)
+            .map(|j| (q[j] - state.joints[j]).abs())
+            .fold(0.0, f64::max);
+        let n = ((travel / 2.0).ceil() as usize).clamp(1, 10_000);
+        let l = &self.limits;
+        for i in 1..n {
+            let f = i as f64 / n as f64;
+            let qi: Joints =
+                std::array::from_fn(|j| state.joints[j] + (q[j] - state.joints[j]) * f);
+            let p = (model.forward(&qi) * state.tool).position();
+            for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                if p[k] < l.workspace_min_mm[k] || p[k] > l.workspace_max_mm[k] {
+                    return Err(SafetyError::SweepOutsideWorkspace {
+                        axis,
+                        value_mm: p[k],
+                        at_percent: 100.0 * f,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -63,6 +63,58 @@ impl SimRobot {
     fn world(&self) -> MutexGuard<'_, SimWorld> {
         super::lock(&self.world)
     }
+
+    /// The joints a request ends at: its own (a precision point, checked
+    /// against its target as the controller would), or the nearest
+    /// configuration that reaches the target.
+    fn target_joints(&self, w: &SimWorld, req: &MoveRequest) -> Result<Joints, DeviceError> {
+        match req.joints {
+            Some(q) if req.kind == MotionKind::Joint => {
+                if !self.model.within_limits(&q) {
+                    return Err(DeviceError::Fault(format!(
+                        "precision point {} is outside the joint limits",
+                        crate::geometry::kinematics::format_joints(&q)
+                    )));
+                }
+                let reached = self.model.forward(&q) * w.tool;
+                // Within the line's resolution (4 decimals on every number, SPEC's
+                // 0.01 mm / 0.01° for a controller readout).
+                if reached.distance_mm(&req.target) > 0.01
+                    || reached.angle_to_deg(&req.target) > 0.01
+                {
+                    return Err(DeviceError::Fault(
+                        "the precision point's joints do not reach the move's target".into(),
+                    ));
+                }
+                Ok(q)
+            }
+            _ => {
+                let flange_target = req.target * w.tool.inverse();
+                Ok(self.model.inverse_nearest(&flange_target, &w.joints)?)
+            }
+        }
+    }
+}
+
+/// Collisions along a move: at its end, and for a joint move at every 2° of
+/// the largest joint's travel (the arm sweeps through joint space, not along
+/// the TCP's straight line, so the way matters as much as the end).
+fn check_sweep(
+    w: &SimWorld,
+    from: &Joints,
+    to: &Joints,
+    kind: MotionKind,
+) -> Result<(), DeviceError> {
+    if kind == MotionKind::Joint {
+        let travel = (0..6).map(|j| (to[j] - from[j]).abs()).fold(0.0, f64::max);
+        let n = ((travel / 2.0).ceil() as usize).clamp(1, 10_000);
+        for i in 1..n {
+            let f = i as f64 / n as f64;
+            let q: Joints = std::array::from_fn(|j| from[j] + (to[j] - from[j]) * f);
+            w.check_collision(&q)?;
+        }
+    }
+    w.check_collision(to)
 }
 
 /// Perturb a pose by the robot's repeatability noise.
@@ -102,9 +154,8 @@ impl Robot for SimRobot {
             if !w.status.enabled {
                 return Err(DeviceError::NotEnabled);
             }
-            let flange_target = req.target * w.tool.inverse();
-            let q = self.model.inverse_nearest(&flange_target, &w.joints)?;
-            w.check_collision(&q)?;
+            let q = self.target_joints(&w, req)?;
+            check_sweep(&w, &w.joints, &q, req.kind)?;
             let setup = &w.scenario.robot;
             let current = self.model.forward(&w.joints) * w.tool;
             let dist = current.distance_mm(&req.target);
@@ -163,9 +214,8 @@ impl Robot for SimRobot {
 
     fn check_move(&mut self, req: &MoveRequest) -> Result<(), DeviceError> {
         let w = self.world();
-        let flange_target = req.target * w.tool.inverse();
-        let q = self.model.inverse_nearest(&flange_target, &w.joints)?;
-        w.check_collision(&q)
+        let q = self.target_joints(&w, req)?;
+        check_sweep(&w, &w.joints, &q, req.kind)
     }
 
     fn state(&mut self) -> Result<RobotState, DeviceError> {

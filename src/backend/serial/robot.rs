@@ -11,7 +11,9 @@ use std::time::{Duration, Instant};
 
 use super::link::{Answer, Link, MotionEvent};
 use super::protocol::{LastReply, MotionOutcome, ReplyBody, Request, WhereReply};
-use crate::backend::devices::{DeviceError, MoveReport, MoveRequest, Robot, RobotState};
+use crate::backend::devices::{
+    DeviceError, MotionKind, MoveReport, MoveRequest, Robot, RobotState,
+};
 use crate::geometry::{Location, RobotModel};
 
 /// The robot arm behind the controller line (wrap it in the safety guard).
@@ -246,6 +248,7 @@ impl Robot for SerialRobot {
             kind: req.kind,
             target: pose(&req.target),
             speed_mm_s: req.speed_mm_s,
+            joints: req.joints.filter(|_| req.kind == MotionKind::Joint),
         }
         .encode(seq)
         .map_err(|e| self.protocol_error("MOVE", &e))?;
@@ -271,6 +274,7 @@ impl Robot for SerialRobot {
             .request(&Request::Check {
                 kind: req.kind,
                 target: pose(&req.target),
+                joints: req.joints.filter(|_| req.kind == MotionKind::Joint),
             })
             .map(|_| ())
     }

@@ -273,12 +273,17 @@ impl Ctl {
                     }
                 }
             }
-            Request::Check { kind, target } => {
+            Request::Check {
+                kind,
+                target,
+                joints,
+            } => {
                 let req = MoveRequest {
                     target: Location::from_array(target),
                     speed_mm_s: 1.0,
                     kind,
                     origin: MoveOrigin::Operator,
+                    joints,
                 };
                 match lock(&self.robot).check_move(&req) {
                     Ok(()) => ok(String::new()),
@@ -289,6 +294,7 @@ impl Ctl {
                 kind,
                 target,
                 speed_mm_s,
+                joints,
             } => {
                 self.start_motion(
                     seq,
@@ -297,6 +303,7 @@ impl Ctl {
                         speed_mm_s,
                         kind,
                         origin: MoveOrigin::Operator,
+                        joints,
                     },
                 );
                 return None;

@@ -30,14 +30,19 @@ pub enum Request {
         /// `trans(..)` of the tool on the flange (mm, deg).
         tool: [f64; 6],
     },
-    /// `CHECK L|J x y z yaw pitch roll`: would this motion be accepted? Nothing moves.
+    /// `CHECK L|J x y z yaw pitch roll [q1 … q6]`: would this motion be
+    /// accepted? Nothing moves.
     Check {
         /// Line or joint motion.
         kind: MotionKind,
         /// The TCP target (mm, deg).
         target: [f64; 6],
+        /// A joint move's precision point (deg), if the PC chose the configuration.
+        joints: Option<[f64; 6]>,
     },
-    /// `MOVE L|J x y z yaw pitch roll speed`: start a motion. Never retried.
+    /// `MOVE L|J x y z yaw pitch roll speed [q1 … q6]`: start a motion.
+    /// Never retried. With joints (joint moves only) the controller moves to
+    /// that precision point, in that configuration.
     Move {
         /// Line or joint motion.
         kind: MotionKind,
@@ -45,6 +50,8 @@ pub enum Request {
         target: [f64; 6],
         /// TCP speed (mm/s).
         speed_mm_s: f64,
+        /// A joint move's precision point (deg), if the PC chose the configuration.
+        joints: Option<[f64; 6]>,
     },
     /// `LAST`: the last motion command the controller received, and its state.
     Last,
@@ -111,21 +118,32 @@ impl Request {
                 let _ = write!(s, " {version}");
             }
             Self::Tool { tool } => push_six(&mut s, "tool", tool)?,
-            Self::Check { kind, target } => {
+            Self::Check {
+                kind,
+                target,
+                joints,
+            } => {
                 s.push(' ');
                 s.push_str(kind_letter(*kind));
                 push_six(&mut s, "target", target)?;
+                if let Some(q) = joints {
+                    push_six(&mut s, "joints", q)?;
+                }
             }
             Self::Move {
                 kind,
                 target,
                 speed_mm_s,
+                joints,
             } => {
                 s.push(' ');
                 s.push_str(kind_letter(*kind));
                 push_six(&mut s, "target", target)?;
                 s.push(' ');
                 s.push_str(&num("speed", *speed_mm_s)?);
+                if let Some(q) = joints {
+                    push_six(&mut s, "joints", q)?;
+                }
             }
             Self::Stream { rate_hz } => {
                 s.push(' ');
@@ -191,11 +209,13 @@ impl Request {
             "CHECK" => Self::Check {
                 kind: parse_kind(field(rest, "kind", line)?)?,
                 target: six(rest, POSE, line)?,
+                joints: optional_joints(rest, line)?,
             },
             "MOVE" => Self::Move {
                 kind: parse_kind(field(rest, "kind", line)?)?,
                 target: six(rest, POSE, line)?,
                 speed_mm_s: num_field(rest, "speed", line)?,
+                joints: optional_joints(rest, line)?,
             },
             "LAST" => Self::Last,
             "STOP" => Self::Stop,
@@ -785,4 +805,13 @@ impl Incoming {
         no_more(r)?;
         Ok(out)
     }
+}
+
+/// The optional precision point at the end of `CHECK` and `MOVE`: six joint
+/// angles, or nothing.
+fn optional_joints(rest: &mut &str, line: &str) -> Result<Option<[f64; 6]>, ProtocolError> {
+    if rest.trim().is_empty() {
+        return Ok(None);
+    }
+    six(rest, JOINTS, line).map(Some)
 }
