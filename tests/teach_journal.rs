@@ -145,6 +145,7 @@ fn a_damaged_line_is_caught_by_its_crc() {
         .map(|l| match journal::decode(l).expect("valid") {
             Record::Header(_) => "header",
             Record::Taught(_) => "taught",
+            Record::Manoeuvre(_) => "manoeuvre",
             Record::End(_) => "end",
         })
         .collect();

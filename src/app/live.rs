@@ -562,8 +562,16 @@ impl LiveState {
         let Some(p) = &mut self.procedure else {
             return;
         };
-        if !matches!(e, ProcedureEvent::Confirm(_)) {
-            // A procedure sends nothing while it waits: it was answered.
+        // A procedure sends nothing while it waits, so an event after the
+        // question means it was answered — but only an event of the reliable
+        // channel says so: readings and progress travel on the lossy one and
+        // can arrive after a question that was sent after them.
+        if !matches!(
+            e,
+            ProcedureEvent::Confirm(_)
+                | ProcedureEvent::Reading { .. }
+                | ProcedureEvent::Progress { .. }
+        ) {
             p.awaiting = None;
         }
         match &e {

@@ -119,9 +119,8 @@ pub fn recorded_sweep(
     let fail = |e: crate::backend::DeviceError| ScreenshotError::Sweep(e.to_string());
     cell.use_tool(crate::backend::ToolKind::Sensor)
         .map_err(fail)?;
-    cell.robot
-        .move_to(&MoveRequest::operator(*start, 100.0, MotionKind::Joint))
-        .map_err(fail)?;
+    let req = crate::backend::motion::operator_move(&mut cell, *start, 100.0, MotionKind::Joint);
+    cell.robot.move_to(&req).map_err(fail)?;
     let tau = std::f64::consts::TAU;
     let mut readings = Vec::with_capacity(2000);
     let mut pose = *start;

@@ -7,6 +7,7 @@ pub mod center;
 pub mod devices;
 pub mod focus;
 pub mod guard;
+pub mod motion;
 pub mod procedure;
 pub mod serial;
 pub mod tcp;

@@ -726,8 +726,9 @@ impl Worker {
                 speed_mm_s,
                 kind,
             } => {
+                let req = crate::backend::motion::operator_move(cell, target, speed_mm_s, kind);
                 cell.robot
-                    .move_to(&MoveRequest::operator(target, speed_mm_s, kind))
+                    .move_to(&req)
                     .map_err(|e| format!("move to {target}: {e}"))?;
             }
             Command::SelectTool(kind) => {

@@ -16,7 +16,7 @@ use serde_json::json;
 
 use super::common::{CellArgs, load_scenario};
 use super::monte_carlo::McArgs;
-use crate::backend::devices::{MotionKind, MoveRequest};
+use crate::backend::devices::MotionKind;
 use crate::backend::focus::{FocusMethod, FocusParams, FocusReport, calibrate_focus};
 use crate::backend::procedure::{ProcedureError, RecordingContext};
 use crate::backend::tcp::error_table::{ErrorModel, ErrorTableParams, error_table};
@@ -179,6 +179,10 @@ pub struct CalibrateTcpArgs {
     /// calibration record; `docs/files.md`).
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
+    /// Start where the robot is: the operator has jogged the assumed TCP to
+    /// the start (works with `--port` and no scenario).
+    #[arg(long)]
+    pub from_here: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -223,12 +227,10 @@ pub fn operator_to(
     let target = target.ok_or_else(|| anyhow!("the cell's layout gives no {what}"))?;
     cell.use_tool(kind)
         .map_err(|e| anyhow!("cannot set the {kind:?} tool: {e}"))?;
+    let req =
+        crate::backend::motion::operator_move(cell, target, OPERATOR_SPEED_MM_S, MotionKind::Joint);
     cell.robot
-        .move_to(&MoveRequest::operator(
-            target,
-            OPERATOR_SPEED_MM_S,
-            MotionKind::Joint,
-        ))
+        .move_to(&req)
         .map_err(|e| anyhow!("cannot move to the {what} {target}: {e}"))?;
     Ok(())
 }
@@ -237,11 +239,15 @@ pub fn operator_to(
 pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
     let p = a.params()?;
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
-    session.operator_to(
-        ToolKind::Sensor,
-        session.layout.calibration_start,
-        "calibration start pose",
-    )?;
+    if a.from_here {
+        session.command(vec![Command::SelectTool(ToolKind::Sensor)])?;
+    } else {
+        session.operator_to(
+            ToolKind::Sensor,
+            session.layout.calibration_start,
+            "calibration start pose (or start --from-here, where the robot is)",
+        )?;
+    }
     let (result, events) = session.run(ProcedureRequest::CalibrateTcp(Box::new(p)))?;
     let report = match result {
         Ok(ProcedureOutcome::Tcp(r)) => r,
@@ -575,6 +581,11 @@ pub struct CalibrateFocusArgs {
     /// calibration record; `docs/files.md`).
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
+    /// Start where the robot is: the operator has jogged the assumed laser
+    /// focus over the analyzer; the sensor is not calibrated first (as with
+    /// `--skip-sensor`).
+    #[arg(long)]
+    pub from_here: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -601,7 +612,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         );
     }
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
-    if !a.skip_sensor {
+    if !(a.skip_sensor || a.from_here) {
         // The sensor first, accepted as an operator would accept it: the
         // transform from the sensor to the focus needs both tools.
         session.operator_to(
@@ -624,11 +635,15 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             tool: Location::from_array(calibrated),
         }])?;
     }
-    session.operator_to(
-        ToolKind::Laser,
-        session.layout.focus_start,
-        "focus start pose",
-    )?;
+    if a.from_here {
+        session.command(vec![Command::SelectTool(ToolKind::Laser)])?;
+    } else {
+        session.operator_to(
+            ToolKind::Laser,
+            session.layout.focus_start,
+            "focus start pose (or start --from-here, where the robot is)",
+        )?;
+    }
     let (result, events) = session.run(ProcedureRequest::CalibrateFocus(Box::new(p)))?;
     let report = match result {
         Ok(ProcedureOutcome::Focus(r)) => r,

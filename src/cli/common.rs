@@ -22,7 +22,8 @@ use crate::sim::{Scenario, SimCell, TimeMode};
 pub struct CellArgs {
     /// Scenario file, or the name of a shipped one (paper, helix): the built-in
     /// simulator. With `--port`: the hardware cell's description (robot model,
-    /// safety limits, assumed tools, start poses), no truth.
+    /// safety limits, assumed tools, start poses), no truth; without one the
+    /// sensor tool is the tool the controller holds.
     #[arg(long, required_unless_present = "port")]
     pub scenario: Option<String>,
     /// Serial port of the robot controller (the real cell, or `seampilot sim-device`).
@@ -65,7 +66,16 @@ impl CellArgs {
                 cfg.baud = self.baud;
                 cfg.analyzer_port.clone_from(&self.analyzer_port);
                 cfg.analyzer_baud = self.analyzer_baud;
-                let cell = open_serial_cell(&cfg, StopSignal::new())?;
+                let mut cell = open_serial_cell(&cfg, StopSignal::new())?;
+                if description.is_none() {
+                    // No description of the cell: the sensor tool is the one
+                    // the controller holds now (the operator jogged with it),
+                    // not an identity tool that would put the flange on the part.
+                    let state = cell.robot.state().map_err(|e| {
+                        anyhow::anyhow!("reading the controller's tool: {e}: {port}")
+                    })?;
+                    cell.tools.sensor = state.tool;
+                }
                 Ok(OpenedCell { cell, sim: None })
             }
             (Some(s), None) => {

@@ -19,7 +19,7 @@ use super::common::{Answer, CellArgs, OpenedCell, Session, load_scenario};
 use super::monte_carlo::McArgs;
 use crate::backend::Cell;
 use crate::backend::cell::ToolKind;
-use crate::backend::devices::{MotionKind, MoveRequest};
+use crate::backend::devices::MotionKind;
 use crate::backend::procedure::RecordingContext;
 use crate::backend::teach::{
     PathAccuracy, ReplayParams, ReplayReport, TeachEnd, TeachMethod, TeachOptions, TeachParams,
@@ -197,6 +197,10 @@ pub struct TeachArgs {
     /// A note for the path's metadata.
     #[arg(long, default_value = "")]
     pub note: String,
+    /// Start where the robot is: the operator has jogged the sensor to the
+    /// seam's start (works with `--port` and no scenario).
+    #[arg(long)]
+    pub from_here: bool,
     /// Print `{"method","locations":[[x,y,z,yaw,pitch,roll],..],"moves","length_mm","robot_time_s",..}`.
     #[arg(long)]
     pub json: bool,
@@ -284,8 +288,10 @@ fn session(opened: OpenedCell, tools: &ToolOverrides, verbose: bool) -> anyhow::
 
 /// Put the sensor at the teach start (where the cell's layout says an
 /// operator would; where it is if there is none) and teach, on the backend.
-fn teach_on(session: &Session, p: &TeachParams) -> anyhow::Result<TeachReport> {
-    if let Some(start) = session.layout.teach_start {
+fn teach_on(session: &Session, p: &TeachParams, from_here: bool) -> anyhow::Result<TeachReport> {
+    if from_here {
+        session.command(vec![Command::SelectTool(ToolKind::Sensor)])?;
+    } else if let Some(start) = session.layout.teach_start {
         session.operator_to(ToolKind::Sensor, Some(start), "teach start")?;
     }
     let (result, _) = session.run(ProcedureRequest::Teach(Box::new(p.clone())))?;
@@ -299,12 +305,14 @@ fn teach_on(session: &Session, p: &TeachParams) -> anyhow::Result<TeachReport> {
 /// The operator's move: `kind`'s TCP to `target` (joint move).
 fn position(cell: &mut Cell, kind: ToolKind, target: &Location) -> anyhow::Result<()> {
     cell.use_tool(kind)?;
+    let req = crate::backend::motion::operator_move(
+        cell,
+        *target,
+        OPERATOR_SPEED_MM_S,
+        MotionKind::Joint,
+    );
     cell.robot
-        .move_to(&MoveRequest::operator(
-            *target,
-            OPERATOR_SPEED_MM_S,
-            MotionKind::Joint,
-        ))
+        .move_to(&req)
         .map_err(|e| anyhow!("the operator cannot put the TCP at {target}: {e}"))?;
     Ok(())
 }
@@ -394,7 +402,7 @@ pub fn run_teach(args: &TeachArgs) -> anyhow::Result<()> {
     p.validate()?;
     args.tools.check(&args.cell)?;
     let session = session(open(&args.cell, args.real_time)?, &args.tools, !args.json)?;
-    let r = teach_on(&session, &p)?;
+    let r = teach_on(&session, &p, args.from_here)?;
     drop(session);
     if let Some(out) = &args.out {
         r.path.save(out)?;
@@ -474,7 +482,7 @@ fn run_compare(args: &TeachArgs) -> anyhow::Result<()> {
     for (name, p) in compare_rows(&args.params()) {
         p.validate()?;
         let session = session(open(&args.cell, None)?, &args.tools, false)?;
-        let r = teach_on(&session, &p).with_context(|| format!("variant {name}"))?;
+        let r = teach_on(&session, &p, false).with_context(|| format!("variant {name}"))?;
         rows.push((name, r));
     }
     if args.json {

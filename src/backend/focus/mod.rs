@@ -286,6 +286,33 @@ fn body(
     let t0 = cell.now_s();
     let mut motion = Motion::start(cell, p.speed_mm_s)?;
     let start = motion.at;
+    // Pre-flight: the start and its tilts about xA and yA in one posture
+    // (the tilts reduced symmetrically where the placement asks, and said),
+    // before the laser is armed or anything moves.
+    let reference = cell
+        .robot
+        .state()
+        .during("reading the robot's joints")?
+        .joints;
+    let (used, pre) = crate::backend::tcp::preflight::fit(
+        cell.robot.model(),
+        &assumed,
+        &start,
+        &reference,
+        [p.theta_deg[0], p.theta_deg[1], 0.0],
+        crate::backend::tcp::TcpMethod::Best,
+    )
+    .map_err(|e| ProcedureError::Failed(e.to_string().replace("(best method)", "(laser focus)")))?;
+    for message in std::iter::once(pre.summary()).chain(pre.adaptations.iter().cloned()) {
+        ctx.emit(ProcedureEvent::Progress {
+            fraction: 0.0,
+            message,
+        });
+    }
+    let mut adapted = p.clone();
+    adapted.theta_deg = [used[0], used[1]];
+    let p = &adapted;
+    motion.adopt(cell, ctx, &start, &pre.plan)?;
 
     step(ctx, 2, "arm the laser");
     let mut laser = LaserSession::arm(

@@ -21,7 +21,7 @@ use crate::backend::cell::Cell;
 use crate::backend::devices::{DeviceError, MoveRequest, SeamPoint};
 use crate::backend::guard::{SafetyError, interpolate};
 use crate::backend::procedure::{Axis, During, ProcedureContext, ProcedureError, ProcedureEvent};
-use crate::geometry::Location;
+use crate::geometry::{ArmConfig, Joints, Location};
 
 /// Largest reorientation of one automatic move (deg); larger ones are split.
 /// Below the safety guard's 45° default.
@@ -40,6 +40,12 @@ pub struct Motion {
     pub moves: usize,
     /// Sensor readings taken (each averaged reading counts its samples).
     pub readings: usize,
+    /// The posture the motion planner chose for the procedure's poses (its
+    /// configuration and the joints at the centred pose), once adopted:
+    /// moves the straight line cannot make go through joint space to it.
+    pub posture: Option<(ArmConfig, Joints)>,
+    /// Moves through joint space (back off, re-configure, come back).
+    pub transfers: usize,
 }
 
 impl Motion {
@@ -58,6 +64,8 @@ impl Motion {
             speed_mm_s,
             moves: 0,
             readings: 0,
+            posture: None,
+            transfers: 0,
         })
     }
 
@@ -95,12 +103,48 @@ impl Motion {
             .max(from.distance_mm(target) / MAX_TRANSLATION_STEP_MM)
             .ceil() as usize)
             .max(1);
-        for i in 1..=n {
-            let step = if i == n {
-                *target
-            } else {
-                interpolate(&from, target, i as f64 / n as f64)
-            };
+        let steps: Vec<Location> = (1..=n)
+            .map(|i| {
+                if i == n {
+                    *target
+                } else {
+                    interpolate(&from, target, i as f64 / n as f64)
+                }
+            })
+            .collect();
+        // The straight way, if the guard takes its first step and the model
+        // follows the rest without a configuration change; otherwise through
+        // joint space to the planned posture's joints at the target.
+        if let Some((config, seed)) = self.posture
+            && !self.straight_way_exists(cell, &steps)?
+        {
+            let model = cell.robot.model().clone();
+            let tool = cell.robot.state().during("reading the tool")?.tool;
+            let q = crate::backend::motion::solution_in(
+                &model,
+                &(*target * tool.inverse()),
+                config,
+                &seed,
+            )
+            .ok_or_else(|| {
+                ProcedureError::Failed(format!(
+                    "{what} is not reachable in the planned configuration {config}"
+                ))
+            })?;
+            let r = crate::backend::motion::transfer(
+                cell,
+                ctx,
+                target,
+                &q,
+                &crate::backend::motion::TransferParams::automatic(self.speed_mm_s),
+                what,
+            )?;
+            self.moves += r.moves;
+            self.transfers += 1;
+            self.at = *target;
+            return Ok(());
+        }
+        for step in steps {
             ctx.checkpoint()?;
             cell.robot
                 .move_to(&MoveRequest::linear(step, self.speed_mm_s))
@@ -108,6 +152,92 @@ impl Motion {
             self.moves += 1;
             self.at = step;
         }
+        Ok(())
+    }
+
+    /// Does the straight way through `steps` exist from where the robot is:
+    /// the guard accepts the first step, and the model follows every step
+    /// without leaving the limits or jumping configuration?
+    fn straight_way_exists(
+        &self,
+        cell: &mut Cell,
+        steps: &[Location],
+    ) -> Result<bool, ProcedureError> {
+        let Some(first) = steps.first() else {
+            return Ok(true);
+        };
+        match cell
+            .robot
+            .check_move(&MoveRequest::linear(*first, self.speed_mm_s))
+        {
+            Ok(()) => {}
+            Err(e) if crate::backend::motion::is_way_refused(&e) => return Ok(false),
+            Err(e) => return Err(ProcedureError::device("checking the way", e)),
+        }
+        let state = cell.robot.state().during("reading the robot's joints")?;
+        let model = cell.robot.model();
+        let tool_inv = state.tool.inverse();
+        let mut q = state.joints;
+        let mut at = state.tcp;
+        for step in steps {
+            let n = ((at.distance_mm(step) / 5.0)
+                .max(at.angle_to_deg(step) / 2.0)
+                .ceil() as usize)
+                .clamp(1, 10_000);
+            for i in 1..=n {
+                let tcp = interpolate(&at, step, i as f64 / n as f64);
+                let Ok(next) = model.inverse_nearest(&(tcp * tool_inv), &q) else {
+                    return Ok(false);
+                };
+                if (0..6).any(|j| (next[j] - q[j]).abs() > 30.0)
+                    || crate::geometry::Margin::of(model, &next).joint_deg < 0.5
+                {
+                    return Ok(false);
+                }
+                q = next;
+            }
+            at = *step;
+        }
+        Ok(true)
+    }
+
+    /// Adopt the planned posture: remember it, and if the robot is not in it
+    /// at the centred pose `base`, go there through joint space.
+    ///
+    /// # Errors
+    /// STOP, abort, or a transfer the cell refuses.
+    pub fn adopt(
+        &mut self,
+        cell: &mut Cell,
+        ctx: &mut dyn ProcedureContext,
+        base: &Location,
+        plan: &crate::backend::motion::PosturePlan,
+    ) -> Result<(), ProcedureError> {
+        let Some(q0) = plan.joints.first().copied() else {
+            return Ok(());
+        };
+        self.posture = Some((plan.config, q0));
+        let state = cell.robot.state().during("reading the robot's joints")?;
+        let there = state.tcp.approx_eq(base, 1e-3, 1e-5);
+        let same = (0..6).all(|j| (state.joints[j] - q0[j]).abs() < 1.0);
+        if there && same {
+            return Ok(());
+        }
+        if !there && ArmConfig::of(cell.robot.model(), &state.joints) == plan.config {
+            // In the planned configuration already: the ordinary way.
+            return self.move_to(cell, ctx, base, "the centred pose");
+        }
+        let r = crate::backend::motion::transfer(
+            cell,
+            ctx,
+            base,
+            &q0,
+            &crate::backend::motion::TransferParams::automatic(self.speed_mm_s),
+            "the planned posture",
+        )?;
+        self.moves += r.moves;
+        self.transfers += 1;
+        self.at = *base;
         Ok(())
     }
 

@@ -26,6 +26,7 @@ pub mod model;
 pub mod monte_carlo;
 pub mod paper;
 pub mod planner;
+pub mod preflight;
 pub mod verify;
 
 use serde::{Deserialize, Serialize};
@@ -280,8 +281,10 @@ pub struct TcpReport {
     pub readings: usize,
     /// Cell time of the calibration, verification excluded (s).
     pub robot_time_s: f64,
-    /// The parameters it ran with.
+    /// The parameters it ran with (the angles as the pre-flight check fitted them).
     pub params: TcpParams,
+    /// The pre-flight check: the posture held, and what was adapted to the placement.
+    pub preflight: Option<crate::backend::motion::Preflight>,
 }
 
 /// Calibrate the seam sensor's TCP, starting where the robot is.
@@ -328,6 +331,51 @@ fn body(
     let t0 = cell.now_s();
     let mut motion = Motion::start(cell, p.speed_mm_s)?;
     let start = motion.at;
+    // Pre-flight: the whole pose set in one posture before the first move
+    // (angles reduced symmetrically where the placement asks, and said).
+    let reference = cell
+        .robot
+        .state()
+        .during("reading the robot's joints")?
+        .joints;
+    let angles = match p.method {
+        TcpMethod::Paper => p.theta_deg,
+        TcpMethod::Best => p.plan.limits_deg,
+    };
+    let (used, pre) = preflight::fit(
+        cell.robot.model(),
+        &assumed,
+        &start,
+        &reference,
+        angles,
+        p.method,
+    )
+    .map_err(|e| ProcedureError::Failed(e.to_string()))?;
+    ctx.emit(ProcedureEvent::Progress {
+        fraction: 0.0,
+        message: pre.summary(),
+    });
+    let mut pre = pre;
+    if p.method == TcpMethod::Best && !pre.adaptations.is_empty() {
+        pre.adaptations = vec![format!(
+            "the posture was chosen for tilts up to ±{:.0}°/±{:.0}°/±{:.0}° about xA/yA/zA; the pose planner keeps the candidates it reaches",
+            used[0], used[1], used[2]
+        )];
+    }
+    for a in &pre.adaptations {
+        ctx.emit(ProcedureEvent::Progress {
+            fraction: 0.0,
+            message: a.clone(),
+        });
+    }
+    // The paper's equations take the fitted angles; the best method keeps
+    // its candidate grid and its planner drops what the posture cannot reach.
+    let mut adapted = p.clone();
+    if p.method == TcpMethod::Paper {
+        adapted.theta_deg = used;
+    }
+    let p = &adapted;
+    motion.adopt(cell, ctx, &start, &pre.plan)?;
     let settings = MeasureSettings {
         alpha_deg: alpha,
         samples: p.samples(),
@@ -437,6 +485,7 @@ fn body(
         readings,
         robot_time_s,
         params: p.clone(),
+        preflight: Some(pre),
     })
 }
 

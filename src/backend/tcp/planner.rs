@@ -16,8 +16,9 @@ use super::model::{
 use crate::backend::cell::Cell;
 use crate::backend::devices::{DeviceError, MotionKind, MoveRequest};
 use crate::backend::guard::interpolate;
+use crate::backend::motion::MIN_MARGIN_DEG;
 use crate::backend::procedure::{During, ProcedureError};
-use crate::geometry::{Joints, Location, RobotModel};
+use crate::geometry::{ArmConfig, Joints, Location, Margin, RobotModel};
 
 /// The unknowns of the best method: V (3) and the seam line (y0, z0, a, b).
 pub const UNKNOWNS: usize = 7;
@@ -233,7 +234,15 @@ pub fn reachable(
     let flange = *pose * state.tool.inverse();
     Ok(
         match cell.robot.model().inverse_nearest(&flange, &state.joints) {
-            Ok(q) => (0..6).all(|j| (q[j] - state.joints[j]).abs() <= max_joint_change_deg),
+            // The planned posture holds (the robot adopted it before the
+            // plan): the same configuration, away from the limits and the
+            // wrist singularity.
+            Ok(q) => {
+                let model = cell.robot.model();
+                (0..6).all(|j| (q[j] - state.joints[j]).abs() <= max_joint_change_deg)
+                    && ArmConfig::of(model, &q) == ArmConfig::of(model, &state.joints)
+                    && Margin::of(model, &q).score_deg() >= MIN_MARGIN_DEG
+            }
             Err(_) => false,
         },
     )

@@ -118,8 +118,28 @@ pub enum Record {
     Header(JournalHeader),
     /// A stored location.
     Taught(TaughtPoint),
+    /// A re-configuration between two locations (backed off along −zs,
+    /// moved in joint space, came back): replay does the same there.
+    Manoeuvre(Manoeuvre),
     /// The end of a teach.
     End(JournalEnd),
+}
+
+/// A change of arm configuration mid-seam, as the journal keeps it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manoeuvre {
+    /// Locations stored before it (it happened on the way to this index).
+    pub before_location: usize,
+    /// The configuration left (V+ keywords).
+    pub from_config: String,
+    /// The configuration taken.
+    pub to_config: String,
+    /// The joints at the target, in the new configuration (deg).
+    pub joints: [f64; 6],
+    /// How far the sensor backed off along −zs (mm).
+    pub clearance_mm: f64,
+    /// Why: the refusal of the straight way.
+    pub reason: String,
 }
 
 /// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320).
@@ -266,6 +286,14 @@ impl JournalWriter {
         Ok(())
     }
 
+    /// Record a re-configuration (flushed and synced before it returns).
+    ///
+    /// # Errors
+    /// The file system.
+    pub fn manoeuvre(&mut self, m: &Manoeuvre) -> Result<(), JournalError> {
+        self.write(&Record::Manoeuvre(m.clone()))
+    }
+
     /// Write the end record.
     ///
     /// # Errors
@@ -288,6 +316,8 @@ pub struct Recovered {
     pub points: Vec<TaughtPoint>,
     /// The end record, if teaching ended normally.
     pub end: Option<JournalEnd>,
+    /// The re-configurations mid-seam, in order.
+    pub manoeuvres: Vec<Manoeuvre>,
     /// What was skipped, and why (a cut-short or damaged last line).
     pub warnings: Vec<String>,
 }
@@ -329,6 +359,7 @@ pub fn parse(text: &str, shown: &str) -> Result<Recovered, JournalError> {
     let mut header: Option<JournalHeader> = None;
     let mut points: Vec<TaughtPoint> = Vec::new();
     let mut end: Option<JournalEnd> = None;
+    let mut manoeuvres = Vec::new();
     let mut warnings = Vec::new();
     let n = lines.len();
     for (i, raw) in lines.iter().enumerate() {
@@ -396,6 +427,7 @@ pub fn parse(text: &str, shown: &str) -> Result<Recovered, JournalError> {
                 }
                 points.push(t);
             }
+            Record::Manoeuvre(m) => manoeuvres.push(m),
             Record::End(e) => end = Some(e),
         }
     }
@@ -404,6 +436,7 @@ pub fn parse(text: &str, shown: &str) -> Result<Recovered, JournalError> {
         header,
         points,
         end,
+        manoeuvres,
         warnings,
     })
 }

@@ -300,6 +300,50 @@ pub fn replay(
     })?;
     let above = p.locations[0] * Location::translation(0.0, 0.0, -p.approach_mm);
     let mut moves = 0usize;
+    // The posture for the path (or for as much of it as one posture holds:
+    // where teaching re-configured, replay does too), taken above the start.
+    let state = cell.robot.state().during("reading the robot's joints")?;
+    let model = cell.robot.model().clone();
+    let start_q = {
+        let plan = |n: usize| {
+            crate::backend::motion::plan_posture(
+                &model,
+                &state.tool,
+                &p.locations[..n],
+                &state.joints,
+                crate::backend::motion::Chain::Sequence,
+            )
+        };
+        match plan(p.locations.len()) {
+            Ok(pl) => Some(pl.joints[0]),
+            Err(e) if e.pose_index() > 0 => plan(e.pose_index()).ok().map(|pl| pl.joints[0]),
+            Err(_) => None,
+        }
+    };
+    let above_q = start_q.and_then(|q0| {
+        crate::backend::motion::solution_in(
+            &model,
+            &(above * state.tool.inverse()),
+            crate::geometry::ArmConfig::of(&model, &q0),
+            &q0,
+        )
+    });
+    if let Some(q) = above_q
+        && crate::geometry::ArmConfig::of(&model, &q)
+            != crate::geometry::ArmConfig::of(&model, &state.joints)
+    {
+        ctx.checkpoint()?;
+        let mut tp = crate::backend::motion::TransferParams::automatic(p.speed_mm_s);
+        tp.origin = crate::backend::devices::MoveOrigin::Operator;
+        match crate::backend::motion::transfer(cell, ctx, &above, &q, &tp, "above the path's start")
+        {
+            Ok(r) => moves += r.moves,
+            Err(e) => {
+                let _ = cell.halt();
+                return Err(e);
+            }
+        }
+    }
     for (target, what) in [
         (above, "approaching above the path's start"),
         (p.locations[0], "approaching the path's start"),
@@ -336,6 +380,28 @@ pub fn replay(
         if i > 0 {
             match cell.robot.move_to(&MoveRequest::linear(*loc, p.speed_mm_s)) {
                 Ok(_) => moves += 1,
+                // Where the straight way is refused, as teaching did there:
+                // back off, re-configure in joint space, come back.
+                Err(e) if crate::backend::motion::is_way_refused(&e) => {
+                    match reconfigure_to(cell, ctx, loc, p.speed_mm_s) {
+                        Ok(n) => {
+                            moves += n;
+                            ctx.emit(ProcedureEvent::Log {
+                                message: format!("re-configured before location {i} ({e})"),
+                            });
+                        }
+                        Err(ProcedureError::Stopped) => {
+                            early = Some(format!("stopped on the way to location {i}"));
+                            break;
+                        }
+                        Err(r) => {
+                            early = Some(format!(
+                                "location {i} ({loc}) cannot be reached: {e}; re-configuring failed: {r}"
+                            ));
+                            break;
+                        }
+                    }
+                }
                 Err(e) if super::session::is_out_of_reach(&e) => {
                     early = Some(format!("location {i} ({loc}) cannot be reached: {e}"));
                     break;
@@ -527,4 +593,25 @@ fn judge(r: &ReplayReport, p: &ReplayParams, early: Option<&str>) -> (bool, Stri
     } else {
         (false, format!("fail: {}", why.join("; ")))
     }
+}
+
+/// Go to `loc` in the configuration with the most room there, through joint
+/// space (the manoeuvre teaching journals where it re-configured).
+fn reconfigure_to(
+    cell: &mut Cell,
+    ctx: &mut dyn ProcedureContext,
+    loc: &Location,
+    speed_mm_s: f64,
+) -> Result<usize, ProcedureError> {
+    let state = cell.robot.state().during("reading the robot's joints")?;
+    let model = cell.robot.model().clone();
+    let q = crate::backend::motion::best_solution(
+        &model,
+        &(*loc * state.tool.inverse()),
+        &state.joints,
+    )
+    .ok_or_else(|| ProcedureError::Failed("no arm configuration reaches it".into()))?;
+    let params = crate::backend::motion::TransferParams::automatic(speed_mm_s);
+    crate::backend::motion::transfer(cell, ctx, loc, &q, &params, "the next location")
+        .map(|r| r.moves)
 }

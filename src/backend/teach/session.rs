@@ -2,12 +2,12 @@
 //! ways teaching can end into a [`Finish`], and `store`, which appends a
 //! location to the path, the journal and the event stream in one go.
 
-use super::journal::JournalWriter;
+use super::journal::{JournalWriter, Manoeuvre};
 use super::{TaughtPoint, TeachEnd, TeachParams};
 use crate::backend::cell::Cell;
 use crate::backend::devices::{DeviceError, MoveRequest, SeamPoint, SeamReading};
 use crate::backend::procedure::{ProcedureContext, ProcedureError, ProcedureEvent};
-use crate::geometry::Location;
+use crate::geometry::{ArmConfig, Location, Margin};
 
 /// How a teaching loop stops.
 #[derive(Debug)]
@@ -53,6 +53,8 @@ pub(crate) struct Session<'a> {
     pub moves: usize,
     /// Sensor readings.
     pub readings: usize,
+    /// Re-configurations mid-seam.
+    pub manoeuvres: Vec<Manoeuvre>,
 }
 
 impl<'a> Session<'a> {
@@ -71,6 +73,7 @@ impl<'a> Session<'a> {
             taught: Vec::new(),
             moves: centering_moves,
             readings: 0,
+            manoeuvres: Vec::new(),
         }
     }
 
@@ -94,12 +97,80 @@ impl<'a> Session<'a> {
                 self.moves += 1;
                 Ok(())
             }
+            Err(e) if crate::backend::motion::is_way_refused(&e) && basis.is_valid() => {
+                self.reconfigure(target, &e, what)
+            }
             Err(e) if is_out_of_reach(&e) => Err(Finish::end(
                 TeachEnd::Unreachable,
                 format!("{what} at {target}: {e}"),
             )),
             Err(e) => Err(Finish::from_procedure(ProcedureError::device(what, e))),
         }
+    }
+
+    /// The straight way to `target` was refused (a joint runs out of range,
+    /// or the line needs a configuration change): back off along −zs, take
+    /// the configuration with the most room at the target in joint space,
+    /// come back — recorded in the journal so replay does the same here.
+    /// Teaching ends *Unreachable* only where no configuration reaches it.
+    fn reconfigure(
+        &mut self,
+        target: Location,
+        refusal: &DeviceError,
+        what: &str,
+    ) -> Result<(), Finish> {
+        let state =
+            self.cell.robot.state().map_err(|e| {
+                Finish::from_procedure(ProcedureError::device("reading the joints", e))
+            })?;
+        let model = self.cell.robot.model().clone();
+        let flange = target * state.tool.inverse();
+        let from = ArmConfig::of(&model, &state.joints);
+        let Some(q) =
+            crate::backend::motion::best_solution(&model, &flange, &state.joints).filter(|q| {
+                Margin::of(&model, q).score_deg() >= crate::backend::motion::MIN_MARGIN_DEG
+            })
+        else {
+            return Err(Finish::end(
+                TeachEnd::Unreachable,
+                format!("{what} at {target}: no arm configuration reaches it ({refusal})"),
+            ));
+        };
+        let params = crate::backend::motion::TransferParams::automatic(self.params.speed_mm_s);
+        let r = crate::backend::motion::transfer(self.cell, self.ctx, &target, &q, &params, what)
+            .map_err(|e| match e {
+            ProcedureError::Stopped | ProcedureError::Aborted => Finish::from_procedure(e),
+            e => Finish::end(
+                TeachEnd::Unreachable,
+                format!("{what} at {target}: {refusal}; re-configuring failed: {e}"),
+            ),
+        })?;
+        self.moves += r.moves;
+        let to = ArmConfig::of(&model, &r.joints);
+        let m = Manoeuvre {
+            before_location: self.taught.len(),
+            from_config: from.to_string(),
+            to_config: to.to_string(),
+            joints: r.joints,
+            clearance_mm: r.clearance_mm,
+            reason: refusal.to_string(),
+        };
+        self.ctx.emit(ProcedureEvent::Log {
+            message: format!(
+                "re-configured before location {}: {from} → {to}, backed off {:.0} mm ({refusal})",
+                m.before_location, m.clearance_mm
+            ),
+        });
+        if let Some(j) = self.journal.as_mut()
+            && let Err(e) = j.manoeuvre(&m)
+        {
+            return Err(Finish::end(
+                TeachEnd::JournalFailed,
+                format!("the re-configuration could not be journalled: {e}"),
+            ));
+        }
+        self.manoeuvres.push(m);
+        Ok(())
     }
 
     /// `samples` readings averaged; emitted with the commanded TCP.

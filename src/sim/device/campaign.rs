@@ -287,8 +287,9 @@ fn procedure(cell: &mut Cell) -> Result<(), ProcedureError> {
     cell.use_tool(ToolKind::Sensor)
         .during("setting the sensor tool")?;
     let off = start * Location::translation(2.0, 1.5, -3.0) * Location::rx(5.0);
+    let req = crate::backend::motion::operator_move(cell, off, 100.0, MotionKind::Joint);
     cell.robot
-        .move_to(&MoveRequest::operator(off, 100.0, MotionKind::Joint))
+        .move_to(&req)
         .during("moving over the calibration seam")?;
     let stop = cell.stop.clone();
     let mut ctx = RecordingContext::quiet(stop);
@@ -675,8 +676,9 @@ pub fn run_teach_one(
             .ok_or_else(|| ProcedureError::Invalid("the scenario has no teach start".into()))?;
         cell.use_tool(ToolKind::Sensor)
             .during("setting the sensor tool")?;
+        let req = crate::backend::motion::operator_move(cell, start, 100.0, MotionKind::Joint);
         cell.robot
-            .move_to(&MoveRequest::operator(start, 100.0, MotionKind::Joint))
+            .move_to(&req)
             .during("moving to the teach start")?;
         teach(cell, ctx, &p)
     });

@@ -1,0 +1,194 @@
+//! The one motion planner every procedure uses (sensor TCP and laser-focus
+//! calibration, center on seam, teaching, replay, the pendant's move-to).
+//!
+//! - [`posture`]: one arm configuration (and the turns of J4/J6) for a whole
+//!   plan, chosen before the first move for the largest worst-case margin
+//!   from the joint limits and the wrist singularity.
+//! - [`transfer`]: moves that are not one small straight step — back off
+//!   along the tool, move in joint space to the planned joints, come back.
+//! - [`preflight`] here: the whole plan checked before the robot moves; an
+//!   impossible placement is refused with the reason and a way out ("move the
+//!   part about 80 mm toward the robot").
+
+pub mod posture;
+pub mod transfer;
+
+use serde::{Deserialize, Serialize};
+
+pub use posture::{
+    COMFORT_DEG, Chain, MIN_MARGIN_DEG, PostureError, PosturePlan, best_solution, plan_posture,
+    solution_in,
+};
+pub use transfer::{TransferParams, TransferReport, is_way_refused, transfer};
+
+use crate::geometry::{Joints, Location, RobotModel};
+
+/// What the pre-flight check found for a plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Preflight {
+    /// The posture the plan will hold.
+    pub plan: PosturePlan,
+    /// What was adapted to fit the placement (a reduced tilt, the other
+    /// sign…), in words, for the report.
+    pub adaptations: Vec<String>,
+}
+
+impl Preflight {
+    /// One line for the operator: ready, and how comfortably.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        let m = &self.plan.margin;
+        format!(
+            "ready: {} over all {} poses, worst margin {:.1}° (J{}), |q5| ≥ {:.1}°{}",
+            self.plan.config,
+            self.plan.joints.len(),
+            m.joint_deg,
+            m.joint,
+            m.wrist_deg,
+            if self.plan.comfortable() {
+                ""
+            } else {
+                " — tight: the placement is near the edge of the arm's room"
+            }
+        )
+    }
+}
+
+/// A plan refused before anything moved.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("not possible here: {what}: {reason}{}", way_out.as_ref().map(|w| format!("; {w}")).unwrap_or_default())]
+pub struct PreflightError {
+    /// The procedure's pose set, e.g. "the +28° tilt about yA".
+    pub what: String,
+    /// Why no posture reaches it.
+    pub reason: PostureError,
+    /// A way out, when moving the part would make it possible.
+    pub way_out: Option<String>,
+}
+
+/// Check the whole pose set before the robot moves: the posture, or the
+/// reason with a way out. `label` names pose `i` for the message.
+///
+/// # Errors
+/// [`PreflightError`] when no posture reaches every pose.
+pub fn preflight(
+    model: &RobotModel,
+    tool: &Location,
+    poses: &[Location],
+    reference: &Joints,
+    chain: Chain,
+    label: &dyn Fn(usize) -> String,
+) -> Result<Preflight, PreflightError> {
+    match plan_posture(model, tool, poses, reference, chain) {
+        Ok(plan) => Ok(Preflight {
+            plan,
+            adaptations: Vec::new(),
+        }),
+        Err(reason) => Err(PreflightError {
+            what: label(reason.pose_index()),
+            way_out: way_out(model, tool, poses, reference, chain),
+            reason,
+        }),
+    }
+}
+
+/// The smallest move of the whole pose set (the part) that makes it
+/// reachable — comfortably if possible — in words.
+#[must_use]
+pub fn way_out(
+    model: &RobotModel,
+    tool: &Location,
+    poses: &[Location],
+    reference: &Joints,
+    chain: Chain,
+) -> Option<String> {
+    let centre = poses
+        .iter()
+        .map(Location::position)
+        .fold(nalgebra::Vector3::zeros(), |a, p| a + p)
+        / poses.len().max(1) as f64;
+    let radial = nalgebra::Vector3::new(centre.x, centre.y, 0.0);
+    let out = if radial.norm() > 1e-6 {
+        radial.normalize()
+    } else {
+        nalgebra::Vector3::x()
+    };
+    let left = nalgebra::Vector3::z().cross(&out);
+    let dirs = [
+        ("toward the robot", -out),
+        ("away from the robot", out),
+        ("up", nalgebra::Vector3::z()),
+        ("down", -nalgebra::Vector3::z()),
+        ("to the robot's left", left),
+        ("to the robot's right", -left),
+    ];
+    let mut feasible: Option<(f64, &str)> = None;
+    for dist in [25.0, 50.0, 80.0, 120.0, 160.0, 200.0, 300.0] {
+        for (name, d) in &dirs {
+            let shifted: Vec<Location> = poses
+                .iter()
+                .map(|p| p.shift(d.x * dist, d.y * dist, d.z * dist))
+                .collect();
+            if let Ok(plan) = plan_posture(model, tool, &shifted, reference, chain) {
+                if plan.comfortable() {
+                    return Some(format!("move the part about {dist:.0} mm {name}"));
+                }
+                if feasible.is_none() {
+                    feasible = Some((dist, name));
+                }
+            }
+        }
+    }
+    feasible.map(|(dist, name)| {
+        format!("move the part about {dist:.0} mm {name} (it will still be tight there)")
+    })
+}
+
+/// The operator's move to a pose (the pendant's move-to, the CLI's and the
+/// wizards' positioning): a joint move ends in the posture the motion
+/// planner gives the most room at the target (the largest margin from the
+/// joint limits and the wrist singularity), not in whatever configuration is
+/// nearest — so the procedure that follows starts with room to work.
+pub fn operator_move(
+    cell: &mut crate::backend::cell::Cell,
+    target: crate::geometry::Location,
+    speed_mm_s: f64,
+    kind: crate::backend::devices::MotionKind,
+) -> crate::backend::devices::MoveRequest {
+    let mut req = crate::backend::devices::MoveRequest::operator(target, speed_mm_s, kind);
+    if kind == crate::backend::devices::MotionKind::Joint
+        && let Ok(state) = cell.robot.state()
+    {
+        let model = cell.robot.model();
+        req.joints = best_solution(model, &(target * state.tool.inverse()), &state.joints);
+    }
+    req
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_placement_beyond_reach_is_refused_with_a_way_back_in() {
+        let model = RobotModel::rx90();
+        let tool = Location::translation(0.0, 0.0, 250.0);
+        // The plates 1000 mm out at table height: the +28° tilts are beyond
+        // the arm; pulled toward the robot they fit.
+        let base = Location::trans(1000.0, 0.0, -300.0, 0.0, 180.0, 0.0);
+        let poses = [base, base * Location::ry(28.0), base * Location::ry(-28.0)];
+        let err = preflight(&model, &tool, &poses, &[0.0; 6], Chain::Star, &|i| {
+            format!("pose {i}")
+        })
+        .expect_err("out of reach");
+        let w = err.way_out.clone().expect("a way out");
+        assert!(w.contains("toward the robot"), "{err}");
+        // The way out is real: shifted by what it says, the set is reachable.
+        let mm: f64 = w
+            .split_whitespace()
+            .find_map(|t| t.parse().ok())
+            .expect("a distance");
+        let shifted: Vec<Location> = poses.iter().map(|p| p.shift(-mm, 0.0, 0.0)).collect();
+        assert!(plan_posture(&model, &tool, &shifted, &[0.0; 6], Chain::Star).is_ok());
+    }
+}

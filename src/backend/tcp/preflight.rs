@@ -1,0 +1,145 @@
+//! The sensor TCP calibration's pre-flight check: its whole pose set —
+//! the centred pose and the rotations about xA, yA and zA at ±θ — planned in
+//! one arm posture before the first move.
+//!
+//! Where the paper's angles do not fit the placement (the +28° tilt about yA
+//! would drive J5 through the wrist singularity, say), the check takes the
+//! largest symmetric angle that fits — the paper's equations need +θ and −θ
+//! alike (eq. 3) — and says so; the error table (eq. 7) is then computed for
+//! the angles actually used. Below half the paper's angle the information is
+//! gone, and the placement is refused with a way out.
+
+use super::TcpMethod;
+use crate::backend::motion::{Chain, Preflight, PreflightError, plan_posture, way_out};
+use crate::backend::procedure::Axis;
+use crate::geometry::{Joints, Location, RobotModel};
+
+/// Angle steps when a tilt does not fit (deg).
+const REDUCE_STEP_DEG: f64 = 2.0;
+
+/// The pose set: the centred pose, then ±θ about x, y and z of it.
+#[must_use]
+pub fn pose_set(base: &Location, theta_deg: [f64; 3]) -> Vec<Location> {
+    let mut out = vec![*base];
+    for axis in Axis::ALL {
+        let t = theta_deg[axis.index()];
+        out.push(*base * axis.rotation(t));
+        out.push(*base * axis.rotation(-t));
+    }
+    out
+}
+
+/// Name pose `i` of [`pose_set`].
+#[must_use]
+pub fn pose_name(i: usize, theta_deg: [f64; 3]) -> String {
+    if i == 0 {
+        return "the centred pose".into();
+    }
+    let axis = Axis::ALL[(i - 1) / 2];
+    let sign = if i % 2 == 1 { 1.0 } else { -1.0 };
+    format!(
+        "the {:+.0}° tilt about {}A",
+        sign * theta_deg[axis.index()],
+        axis.name()
+    )
+}
+
+/// Fit the pose set to the placement: the angles used (the paper's, or the
+/// largest symmetric ones that fit) and the posture. The paper method needs
+/// at least half its angles; the best method, whose pose planner keeps only
+/// the candidates the posture reaches, a quarter (for choosing the posture).
+///
+/// # Errors
+/// [`PreflightError`] when even half the angles (or the centred pose
+/// itself) cannot be reached in one posture.
+pub fn fit(
+    model: &RobotModel,
+    tool: &Location,
+    base: &Location,
+    reference: &Joints,
+    theta_deg: [f64; 3],
+    method: TcpMethod,
+) -> Result<([f64; 3], Preflight), PreflightError> {
+    let mut theta = theta_deg;
+    let mut adaptations = Vec::new();
+    loop {
+        let poses = pose_set(base, theta);
+        match plan_posture(model, tool, &poses, reference, Chain::Star) {
+            Ok(plan) => {
+                for axis in Axis::ALL {
+                    let (was, now) = (theta_deg[axis.index()], theta[axis.index()]);
+                    if now < was {
+                        adaptations.push(format!(
+                            "rotations about {}A at ±{now:.0}° instead of ±{was:.0}°: ±{was:.0}° does not fit this placement in one arm configuration",
+                            axis.name()
+                        ));
+                    }
+                }
+                return Ok((theta, Preflight { plan, adaptations }));
+            }
+            Err(reason) => {
+                let i = reason.pose_index();
+                let give_up = |reason| PreflightError {
+                    what: format!("{} ({} method)", pose_name(i, theta_deg), method.name()),
+                    way_out: way_out(
+                        model,
+                        tool,
+                        &pose_set(base, theta_deg),
+                        reference,
+                        Chain::Star,
+                    ),
+                    reason,
+                };
+                if i == 0 {
+                    return Err(give_up(reason));
+                }
+                let k = Axis::ALL[(i - 1) / 2].index();
+                let next = theta[k] - REDUCE_STEP_DEG;
+                let least = match method {
+                    TcpMethod::Paper => 0.5,
+                    TcpMethod::Best => 0.25,
+                };
+                if next < theta_deg[k] * least {
+                    return Err(give_up(reason));
+                }
+                theta[k] = next;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Margin;
+
+    #[test]
+    fn a_tilt_that_does_not_fit_is_reduced_symmetrically_and_said() {
+        let model = RobotModel::rx90();
+        let tool = Location::translation(0.0, 0.0, 250.0);
+        // The seam along the robot's radius, far out: a 28° tilt about yA
+        // (in the arm's plane) swings the wrist through q5 = 0.
+        let base = Location::trans(600.0, 0.0, -300.0, 0.0, 180.0, 0.0);
+        let theta = [18.0, 28.0, 35.0];
+        let full = plan_posture(
+            &model,
+            &tool,
+            &pose_set(&base, theta),
+            &[0.0; 6],
+            Chain::Star,
+        );
+        assert!(full.is_err(), "the full set fits: {full:?}");
+        let (used, pre) = fit(&model, &tool, &base, &[0.0; 6], theta, TcpMethod::Paper)
+            .expect("a reduced set fits");
+        assert!(used[1] < 28.0 && used[1] >= 14.0, "{used:?}");
+        assert_eq!((used[0], used[2]), (18.0, 35.0));
+        assert_eq!(pre.adaptations.len(), 1, "{:?}", pre.adaptations);
+        assert!(pre.adaptations[0].contains("yA"), "{:?}", pre.adaptations);
+        // Independently: every pose of the reduced set, solved in the chosen
+        // configuration, is inside the limits.
+        for (q, p) in pre.plan.joints.iter().zip(pose_set(&base, used)) {
+            assert!((model.forward(q) * tool).approx_eq(&p, 1e-6, 1e-9));
+            assert!(Margin::of(&model, q).score_deg() >= 1.0);
+        }
+    }
+}
