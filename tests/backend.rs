@@ -59,7 +59,7 @@ fn latest_state(b: &Backend) -> Box<Snapshot> {
 }
 
 fn over_seam() -> Location {
-    Location::trans(650.0, 0.0, -600.0, 0.0, 0.0, 0.0) * Location::rx(180.0)
+    Location::trans(600.0, 0.0, -200.0, 0.0, 0.0, 0.0) * Location::rx(180.0)
 }
 
 #[test]

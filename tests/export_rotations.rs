@@ -390,7 +390,7 @@ fn printed_path(format: Format, text: &str) -> Vec<Printed> {
             .collect(),
         Format::Val3 => text
             .lines()
-            .filter(|l| l.contains("shoulder=\"ssame\""))
+            .filter(|l| l.contains("<Value key=") && l.contains("shoulder="))
             .map(val3_tag)
             .collect(),
         Format::Rapid => text

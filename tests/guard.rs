@@ -17,7 +17,7 @@ fn setup() -> (SimCell, seampilot::backend::Cell) {
         TimeMode::Virtual,
     );
     let mut cell = sim.cell();
-    let start = Location::trans(650.0, 0.0, -590.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
+    let start = Location::trans(600.0, 0.0, -190.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
     cell.robot
         .move_to(&MoveRequest::operator(start, 100.0, MotionKind::Joint))
         .expect("start pose");
@@ -165,10 +165,10 @@ fn refusals_carry_their_numbers() {
 #[test]
 fn a_straight_line_through_an_unreachable_region_is_refused_before_it_starts() {
     let (_sim, mut cell) = setup();
-    // Both ends are reachable; the straight line between them passes over
-    // the robot's base, where the tool cannot point down (joint limits).
-    let a = Location::trans(450.0, -450.0, -550.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
-    let b = Location::trans(450.0, 450.0, -550.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
+    // Both ends are reachable; the straight line between them passes 100 mm
+    // from the robot's base axis, where the tool cannot point down (joint limits).
+    let a = Location::trans(100.0, -450.0, -550.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
+    let b = Location::trans(100.0, 450.0, -550.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
     cell.robot
         .move_to(&MoveRequest::operator(a, 100.0, MotionKind::Joint))
         .expect("a");

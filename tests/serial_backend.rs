@@ -73,7 +73,7 @@ fn connect(sim: &SimCell) -> (Backend, RunningDevice) {
 }
 
 fn over_seam() -> Location {
-    Location::trans(650.0, 0.0, -600.0, 0.0, 0.0, 0.0) * Location::rx(180.0)
+    Location::trans(600.0, 0.0, -200.0, 0.0, 0.0, 0.0) * Location::rx(180.0)
 }
 
 #[test]

@@ -256,7 +256,7 @@ fn a_port_that_does_not_exist_is_named() {
     for args in [
         &["calibrate-tcp", "--port", port][..],
         &["teach", "--port", port],
-        &["sense", "--port", port, "--at", "trans(650,0,-600,0,180,0)"],
+        &["sense", "--port", port, "--at", "trans(600,0,-200,0,180,0)"],
     ] {
         let (ok, _, err) = seampilot(args);
         assert!(

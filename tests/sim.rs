@@ -23,7 +23,7 @@ fn exact() -> (SimCell, Cell) {
 /// The assumed sensor TCP over the calibration seam (plates at z = −600,
 /// seam along world +x through (650, 0)): xs = +x, ys = −y, zs = −z.
 fn over_seam() -> Location {
-    Location::trans(650.0, 0.0, -600.0, 0.0, 0.0, 0.0) * Location::rx(180.0)
+    Location::trans(600.0, 0.0, -200.0, 0.0, 0.0, 0.0) * Location::rx(180.0)
 }
 
 fn go(cell: &mut Cell, tcp: Location) {
@@ -113,13 +113,13 @@ fn seam_lost_outside_the_view_and_past_the_end() {
     assert!(read(&mut cell).is_none());
 }
 
-/// Height of the true sensor TCP above the plate (world z, plate at −600).
+/// Height of the true sensor TCP above the plate (world z, plate at −200).
 fn true_height(cell: &Cell) -> f64 {
     let truth = cell.truth.as_ref().expect("simulator");
     (truth.true_flange() * truth.true_sensor_tool())
         .position()
         .z
-        + 600.0
+        + 200.0
 }
 
 /// Lateral distance from the true TCP to the seam, measured along the
@@ -519,7 +519,7 @@ fn center_on_seam_puts_the_true_tcp_on_the_seam() {
     let tcp = truth.true_flange() * truth.true_sensor_tool();
     // On the plate (z = −600), on the seam (y = 0), ys in the surface.
     assert!(
-        (tcp.position().z + 600.0).abs() < 1e-9 && tcp.position().y.abs() < 1e-9,
+        (tcp.position().z + 200.0).abs() < 1e-9 && tcp.position().y.abs() < 1e-9,
         "{tcp}"
     );
     assert!(tcp.y_axis().z.abs() < 1e-9);

@@ -11,7 +11,7 @@ use seampilot::backend::tcp::{TcpMethod, TcpParams, calibrate_tcp};
 use seampilot::sim::Scenario;
 
 const ASSUMED: [f64; 6] = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0];
-const FLAT: [f64; 6] = [650.0, 0.0, -600.0, 0.0, 0.0, 0.0];
+const FLAT: [f64; 6] = [600.0, 0.0, -200.0, 0.0, 0.0, 0.0];
 
 fn paper(p: TcpParams) -> TcpParams {
     TcpParams {
@@ -59,20 +59,34 @@ fn seam_lost_during_a_rotation() {
 
 #[test]
 fn target_out_of_reach() {
-    // Plates 800 mm out: the start is reachable, tilting the sensor is not.
+    // Plates 880 mm out: the start is reachable, tilting the sensor is not,
+    // not even at half the paper's angles. The pre-flight check refuses it
+    // before the procedure moves the robot, names the pose and says how far
+    // to move the plates.
     let s = tcp_support::custom(
         "none",
         ASSUMED,
         [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
-        [800.0, 0.0, -600.0, 0.0, 0.0, 0.0],
+        [880.0, 0.0, -200.0, 0.0, 0.0, 0.0],
     );
-    let (e, _) = fails(s, &paper(TcpParams::default()), None);
+    let (_sim, mut cell) = tcp_support::at_start(s);
+    let before = cell.robot.state().expect("state").joints;
+    let mut ctx = RecordingContext::new(cell.stop.clone());
+    let e =
+        calibrate_tcp(&mut cell, &mut ctx, &paper(TcpParams::default())).expect_err("out of reach");
     let text = e.to_string();
-    assert!(matches!(e, ProcedureError::Device { .. }), "{text}");
+    assert!(matches!(e, ProcedureError::Failed(_)), "{text}");
     assert!(
-        text.contains("moving to")
-            && (text.contains("unreachable") || text.contains("out of reach")),
+        text.contains("not possible here")
+            && text.contains("tilt about")
+            && text.contains("out of reach")
+            && text.contains("toward the robot"),
         "{text}"
+    );
+    assert_eq!(
+        cell.robot.state().expect("state").joints,
+        before,
+        "the robot moved before the refusal"
     );
     // The best method plans around what it cannot reach: 855 mm out, where
     // two thirds of its candidate poses are out of reach, it still calibrates.
@@ -80,7 +94,7 @@ fn target_out_of_reach() {
         "none",
         ASSUMED,
         [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
-        [855.0, 0.0, -600.0, 0.0, 0.0, 0.0],
+        [840.0, 0.0, -200.0, 0.0, 0.0, 0.0],
     );
     let (_sim, mut cell) = tcp_support::at_start(s);
     let mut ctx = RecordingContext::new(cell.stop.clone());

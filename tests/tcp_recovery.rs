@@ -51,7 +51,7 @@ fn recover(truth: [f64; 6], plates: [f64; 6], method: TcpMethod) {
 
 #[test]
 fn paper_method_recovers_known_errors() {
-    let flat = [650.0, 0.0, -600.0, 0.0, 0.0, 0.0];
+    let flat = [600.0, 0.0, -200.0, 0.0, 0.0, 0.0];
     for truth in [
         [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
         [1.5, -2.0, 251.8, 0.0, 0.0, 0.0],
@@ -63,7 +63,7 @@ fn paper_method_recovers_known_errors() {
 
 #[test]
 fn best_method_recovers_known_errors() {
-    let flat = [650.0, 0.0, -600.0, 0.0, 0.0, 0.0];
+    let flat = [600.0, 0.0, -200.0, 0.0, 0.0, 0.0];
     for truth in [
         [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
         [1.5, -2.0, 251.8, 0.0, 0.0, 0.0],
@@ -76,7 +76,7 @@ fn best_method_recovers_known_errors() {
 #[test]
 fn off_axis_tilted_plates() {
     // Seam turned 15° about world z, the plates pitched 3° and rolled 2°.
-    let plates = [620.0, 40.0, -590.0, 15.0, 3.0, 2.0];
+    let plates = [620.0, 40.0, -190.0, 15.0, 3.0, 2.0];
     let truth = [1.4, -1.1, 251.6, 0.0, 0.0, 0.0];
     recover(truth, plates, TcpMethod::Best);
     recover(truth, plates, TcpMethod::Paper);

@@ -161,13 +161,16 @@ impl SimWorld {
 }
 
 /// The scenario's start joints, or — when it gives none — the configuration
-/// that puts the assumed sensor TCP 50 mm above the first start pose.
+/// with the largest joint margin that puts the assumed sensor TCP 50 mm
+/// above the first start pose.
 fn start_joints(sc: &Scenario) -> Joints {
     if let Some(q) = sc.robot.start_joints {
         return q;
     }
-    // Elbow-down, wrist bent: where this model reaches a table below the shoulder.
-    let reference = [0.0, 45.0, 20.0, 0.0, 90.0, 0.0];
+    // READY (the arm straight up) breaks ties; the posture itself is the one
+    // with the largest margin from every limit and from the wrist singularity,
+    // as the motion planner would choose it for the first pose.
+    let reference = [0.0, -90.0, 90.0, 0.0, 0.0, 0.0];
     let l = layout_of(sc);
     [
         l.calibration_start,
@@ -179,10 +182,11 @@ fn start_joints(sc: &Scenario) -> Joints {
     .flatten()
     .find_map(|tcp| {
         let above = tcp.shift(0.0, 0.0, 50.0);
-        sc.robot
-            .model
-            .inverse_nearest(&(above * sc.sensor_tool.assumed.inverse()), &reference)
-            .ok()
+        crate::backend::motion::best_solution(
+            &sc.robot.model,
+            &(above * sc.sensor_tool.assumed.inverse()),
+            &reference,
+        )
     })
     .unwrap_or(reference)
 }

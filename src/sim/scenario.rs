@@ -463,6 +463,10 @@ pub const SHIPPED: &[(&str, &str)] = &[
         include_str!("../../assets/scenarios/polyline.toml"),
     ),
     ("gap.toml", include_str!("../../assets/scenarios/gap.toml")),
+    (
+        "awkward.toml",
+        include_str!("../../assets/scenarios/awkward.toml"),
+    ),
 ];
 
 impl Scenario {
