@@ -10,6 +10,7 @@ mod monte_carlo;
 mod screenshots;
 mod sense;
 mod sim_device;
+mod sweep;
 mod teach;
 
 use std::process::ExitCode;
@@ -56,6 +57,9 @@ pub enum Command {
     Replay(teach::ReplayArgs),
     /// Recover a path from the journal of an interrupted teach.
     Recover(teach::RecoverArgs),
+    /// Run a procedure at a grid of placements of its part: successes,
+    /// refusals up front, failures part way (noise off).
+    WorkspaceSweep(sweep::SweepArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -92,5 +96,6 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Teach(a) => teach::run_teach(&a),
         Command::Replay(a) => teach::run_replay(&a),
         Command::Recover(a) => teach::run_recover(&a),
+        Command::WorkspaceSweep(a) => sweep::run(&a),
     }
 }

@@ -232,6 +232,9 @@ pub(crate) struct PathSource<'a> {
     pub points: Vec<Location>,
     /// Where it came from, ASCII, one line each, without comment markers.
     pub header: Vec<String>,
+    /// The arm configuration the motion planner takes at each location
+    /// (`None`: unreachable in the nominal model), for V+ and VAL3.
+    pub configs: Vec<Option<crate::geometry::ArmConfig>>,
 }
 
 /// Export a tool definition with the default [`ExportOptions`].
@@ -300,15 +303,28 @@ pub fn export_path_with(
     for (i, p) in path.points.iter().enumerate() {
         finite(&p.location, &format!("points[{i}].location"))?;
     }
+    let tool = Location::from_array(path.tool.trans);
+    let points: Vec<Location> = path
+        .points
+        .iter()
+        .map(|p| Location::from_array(p.location))
+        .collect();
+    let configs = if matches!(format, Format::Vplus | Format::Val3) {
+        // The nominal RX90: the robot a path file is taught on (SPEC §1).
+        crate::geometry::posture::path_configurations(
+            &crate::geometry::RobotModel::rx90(),
+            &tool,
+            &points,
+        )
+    } else {
+        Vec::new()
+    };
     let src = PathSource {
         file: path,
-        tool: Location::from_array(path.tool.trans),
-        points: path
-            .points
-            .iter()
-            .map(|p| Location::from_array(p.location))
-            .collect(),
+        tool,
+        points,
         header: path_header(path),
+        configs,
     };
     Ok(match format {
         Format::Vplus => vplus::path(&src, options),

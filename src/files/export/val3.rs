@@ -106,9 +106,19 @@ pub(super) fn path(src: &PathSource, o: &ExportOptions) -> String {
         src.points.len()
     );
     for (i, p) in src.points.iter().enumerate() {
+        // The configuration the planner took there (VAL3's `config` of the
+        // point), or `same` (keep the present one) where the model has none.
+        let (shoulder, elbow, wrist) = match src.configs.get(i).copied().flatten() {
+            Some(c) => (
+                if c.righty { "righty" } else { "lefty" },
+                if c.above { "epositive" } else { "enegative" },
+                if c.flip { "wnegative" } else { "wpositive" },
+            ),
+            None => ("ssame", "esame", "wsame"),
+        };
         let _ = writeln!(
             out,
-            "      <Value key=\"{i}\" {} shoulder=\"ssame\" elbow=\"esame\" wrist=\"wsame\" fatherId=\"world[0]\" />",
+            "      <Value key=\"{i}\" {} shoulder=\"{shoulder}\" elbow=\"{elbow}\" wrist=\"{wrist}\" fatherId=\"world[0]\" />",
             trsf(p)
         );
     }
