@@ -83,10 +83,10 @@ fn target_out_of_reach() {
             && text.contains("toward the robot"),
         "{text}"
     );
-    assert_eq!(
-        cell.robot.state().expect("state").joints,
-        before,
-        "the robot moved before the refusal"
+    let after = cell.robot.state().expect("state").joints;
+    assert!(
+        (0..6).all(|j| (after[j] - before[j]).abs() < 1e-12),
+        "the robot moved before the refusal: {before:?} → {after:?}"
     );
     // The best method plans around what it cannot reach: 855 mm out, where
     // two thirds of its candidate poses are out of reach, it still calibrates.

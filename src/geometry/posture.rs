@@ -424,18 +424,15 @@ pub fn path_configurations(
             ),
             Err(e) => Err(e),
         };
-        match plan {
-            Ok(p) => {
-                out.extend(std::iter::repeat_n(Some(p.config), p.joints.len()));
-                k += p.joints.len().max(1);
-                if let Some(q) = p.joints.last() {
-                    reference = *q;
-                }
+        if let Ok(p) = plan {
+            out.extend(std::iter::repeat_n(Some(p.config), p.joints.len()));
+            k += p.joints.len().max(1);
+            if let Some(q) = p.joints.last() {
+                reference = *q;
             }
-            Err(_) => {
-                out.push(None);
-                k += 1;
-            }
+        } else {
+            out.push(None);
+            k += 1;
         }
     }
     out

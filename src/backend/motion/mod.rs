@@ -78,17 +78,17 @@ pub fn preflight(
     reference: &Joints,
     chain: Chain,
     label: &dyn Fn(usize) -> String,
-) -> Result<Preflight, PreflightError> {
+) -> Result<Preflight, Box<PreflightError>> {
     match plan_posture(model, tool, poses, reference, chain) {
         Ok(plan) => Ok(Preflight {
             plan,
             adaptations: Vec::new(),
         }),
-        Err(reason) => Err(PreflightError {
+        Err(reason) => Err(Box::new(PreflightError {
             what: label(reason.pose_index()),
             way_out: way_out(model, tool, poses, reference, chain),
             reason,
-        }),
+        })),
     }
 }
 

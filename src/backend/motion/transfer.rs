@@ -126,7 +126,7 @@ pub fn transfer(
                 last_refusal = Some(e);
                 continue;
             }
-            Err(e) => return Err(ProcedureError::device(&format!("moving to {what}"), e)),
+            Err(e) => return Err(ProcedureError::device(format!("moving to {what}"), e)),
         }
         for req in &plan {
             ctx.checkpoint()?;
@@ -147,7 +147,7 @@ pub fn transfer(
         });
     }
     Err(match last_refusal {
-        Some(e) => ProcedureError::device(&format!("moving to {what} in joint space"), e),
+        Some(e) => ProcedureError::device(format!("moving to {what} in joint space"), e),
         None => ProcedureError::Failed(format!(
             "no way to {what} in {config}: the backed-off pose is out of reach"
         )),

@@ -59,7 +59,7 @@ pub fn fit(
     reference: &Joints,
     theta_deg: [f64; 3],
     method: TcpMethod,
-) -> Result<([f64; 3], Preflight), PreflightError> {
+) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
     let mut theta = theta_deg;
     let mut adaptations = Vec::new();
     loop {
@@ -79,16 +79,18 @@ pub fn fit(
             }
             Err(reason) => {
                 let i = reason.pose_index();
-                let give_up = |reason| PreflightError {
-                    what: format!("{} ({} method)", pose_name(i, theta_deg), method.name()),
-                    way_out: way_out(
-                        model,
-                        tool,
-                        &pose_set(base, theta_deg),
-                        reference,
-                        Chain::Star,
-                    ),
-                    reason,
+                let give_up = |reason| {
+                    Box::new(PreflightError {
+                        what: format!("{} ({} method)", pose_name(i, theta_deg), method.name()),
+                        way_out: way_out(
+                            model,
+                            tool,
+                            &pose_set(base, theta_deg),
+                            reference,
+                            Chain::Star,
+                        ),
+                        reason,
+                    })
                 };
                 if i == 0 {
                     return Err(give_up(reason));

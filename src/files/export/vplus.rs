@@ -94,7 +94,10 @@ pub(super) fn path(src: &PathSource, o: &ExportOptions) -> String {
         while end + 1 < n && src.configs.get(end + 1) == src.configs.get(start) {
             end += 1;
         }
-        if src.configs.get(start) != src.configs.get(start - 1) {
+        if src.configs.get(start) == src.configs.get(start - 1) {
+            let _ = writeln!(out, "    FOR i = {start} TO {end}");
+            out.push_str("        MOVES seam[i]\n        BREAK\n    END\n");
+        } else {
             let _ = writeln!(
                 out,
                 "    ; configuration change before seam[{start}]: back off, joint move, come back"
@@ -109,9 +112,6 @@ pub(super) fn path(src: &PathSource, o: &ExportOptions) -> String {
                 let _ = writeln!(out, "    FOR i = {} TO {end}", start + 1);
                 out.push_str("        MOVES seam[i]\n        BREAK\n    END\n");
             }
-        } else {
-            let _ = writeln!(out, "    FOR i = {start} TO {end}");
-            out.push_str("        MOVES seam[i]\n        BREAK\n    END\n");
         }
         start = end + 1;
     }
