@@ -48,6 +48,7 @@ fn estop_state() -> LiveState {
         },
         layout: CellLayout::default(),
         tools,
+        model: RobotModel::rx90(),
         scenario: None,
         sim: None,
     }));

@@ -214,6 +214,8 @@ pub struct Connection {
     pub layout: CellLayout,
     /// The tool table.
     pub tools: CellTools,
+    /// The robot's kinematic model (the pre-flight check in the wizards).
+    pub model: crate::geometry::RobotModel,
     /// The scenario, when simulated (for the 3-D view).
     pub scenario: Option<Arc<Scenario>>,
     /// The simulator itself, when simulated: tests and fault injection read
@@ -592,6 +594,7 @@ impl Worker {
             mode: cell.mode.clone(),
             layout: cell.layout.clone(),
             tools: cell.tools,
+            model: cell.robot.model().clone(),
             scenario: scenario.clone(),
             sim,
         })));

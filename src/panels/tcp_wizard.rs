@@ -89,6 +89,58 @@ pub struct TcpWizardPanel {
     /// The last file saved.
     saved: Option<String>,
     message: Option<(Status, String)>,
+    /// The pre-flight check for the robot's present pose and the method,
+    /// recomputed when either changes.
+    preflight: Option<PreflightLine>,
+}
+
+/// The pre-flight check as the measure step shows it.
+#[derive(Debug)]
+struct PreflightLine {
+    at: Location,
+    method: TcpMethod,
+    ready: bool,
+    text: String,
+}
+
+impl PreflightLine {
+    /// Check the calibration's pose set from the robot's present pose (the
+    /// same check the procedure makes before its first move).
+    fn of(live: &crate::app::live::LiveState, method: TcpMethod) -> Option<Self> {
+        let snap = live.snapshot.as_ref()?;
+        let conn = live.connection()?;
+        let state = &snap.robot;
+        let tool = conn.tools.sensor;
+        let tcp = state.flange * tool;
+        let p = TcpParams::default();
+        let angles = match method {
+            TcpMethod::Paper => p.theta_deg,
+            TcpMethod::Best => p.plan.limits_deg,
+        };
+        let (ready, text) = match crate::backend::tcp::preflight::fit(
+            &conn.model,
+            &tool,
+            &tcp,
+            &state.joints,
+            angles,
+            method,
+        ) {
+            Ok((_, pre)) => {
+                let mut t = format!("Pre-flight: {}", pre.summary());
+                for a in &pre.adaptations {
+                    t.push_str(&format!("\n{a}"));
+                }
+                (true, t)
+            }
+            Err(e) => (false, format!("Pre-flight: {e}")),
+        };
+        Some(Self {
+            at: tcp,
+            method,
+            ready,
+            text,
+        })
+    }
 }
 
 impl Default for TcpWizardPanel {
@@ -102,6 +154,7 @@ impl Default for TcpWizardPanel {
             accepted: None,
             tool_name: "sensor (calibrated)".to_owned(),
             saved: None,
+            preflight: None,
             message: None,
         }
     }
@@ -137,6 +190,7 @@ impl TcpWizardPanel {
             tool_name,
             saved,
             message,
+            preflight,
         } = self;
         let live = cx.live;
         let p = cx.palette;
@@ -178,7 +232,22 @@ impl TcpWizardPanel {
                 match s {
                     0 => position_step(ui, cx, n, start, &phase, &mut todo),
                     1 => center_step(ui, cx, n, &cphase, &mut todo),
-                    2 => measure_step(ui, cx, n, method, &phase, &mut todo),
+                    2 => {
+                        let stale = preflight.as_ref().is_none_or(|l| {
+                            l.method != *method
+                                || live.snapshot.as_ref().is_none_or(|s| {
+                                    !(s.robot.flange
+                                        * live
+                                            .connection()
+                                            .map_or(Location::identity(), |c| c.tools.sensor))
+                                    .approx_eq(&l.at, 0.05, 1e-3)
+                                })
+                        });
+                        if stale && !run.phase(live).active() {
+                            *preflight = PreflightLine::of(live, *method);
+                        }
+                        measure_step(ui, cx, n, method, &phase, preflight.as_ref(), &mut todo);
+                    }
                     3 => match &view {
                         Some(v) => result_step(ui, cx, n, v, *accepted, &mut todo),
                         None => not_yet(ui, &p),
@@ -601,6 +670,7 @@ fn measure_step(
     n: usize,
     method: &mut TcpMethod,
     phase: &Phase<'_>,
+    preflight: Option<&PreflightLine>,
     todo: &mut Vec<Do>,
 ) {
     let p = cx.palette;
@@ -659,6 +729,16 @@ fn measure_step(
                     todo.push(Do::Abort);
                 }
             });
+            if let Some(l) = preflight
+                && !active
+            {
+                ui.add_space(4.0);
+                ui.label(
+                    RichText::new(&l.text)
+                        .color(if l.ready { p.muted } else { p.attention })
+                        .size(12.5),
+                );
+            }
             if let Err(why) = cx.live.can_jog()
                 && !active
             {

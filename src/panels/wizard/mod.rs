@@ -697,6 +697,7 @@ mod tests {
         live.link =
             crate::app::live::Link::Connected(Box::new(crate::backend::thread::Connection {
                 mode: crate::backend::cell::CellMode::Simulator {
+                    model: crate::geometry::RobotModel::rx90(),
                     scenario: "paper".into(),
                 },
                 layout: crate::backend::cell::CellLayout::default(),
