@@ -49,6 +49,73 @@ impl Default for SafetyLimits {
     }
 }
 
+/// Why a controller is not enabled, in words.
+fn not_enabled_reason(estop: bool, fault: Option<&str>) -> String {
+    match (estop, fault) {
+        (true, Some(f)) => {
+            format!("the emergency stop is pressed and the controller reports a fault: {f}")
+        }
+        (true, None) => "the emergency stop is pressed".to_owned(),
+        (false, Some(f)) => format!("the controller reports a fault: {f}"),
+        (false, None) => "the controller is not enabled (arm power off)".to_owned(),
+    }
+}
+
+impl SafetyLimits {
+    /// Check that the limits describe a real cell: a workspace box with its
+    /// minimum below its maximum on every axis, and positive, finite speeds
+    /// and steps (a speed of 0 would refuse every motion; infinity none).
+    ///
+    /// # Errors
+    /// The field at fault and what is wrong.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        for k in 0..3 {
+            let (lo, hi) = (self.workspace_min_mm[k], self.workspace_max_mm[k]);
+            if !(lo.is_finite() && hi.is_finite()) {
+                return Err(("workspace_min_mm", "expected finite numbers".to_owned()));
+            }
+            if lo >= hi {
+                return Err((
+                    "workspace_min_mm",
+                    format!(
+                        "the workspace minimum must lie below its maximum on every axis: {} is {lo} ≥ {hi}",
+                        ["x", "y", "z"][k]
+                    ),
+                ));
+            }
+        }
+        // (field, value, smallest, largest); 0 itself is never allowed. The
+        // path check samples every line at its step: a tiny one would never end.
+        for (name, v, min, max) in [
+            (
+                "max_speed_mm_s",
+                self.max_speed_mm_s,
+                0.0,
+                crate::sim::bounds::MAX_SPEED_MM_S,
+            ),
+            ("max_auto_step_mm", self.max_auto_step_mm, 0.0, 1000.0),
+            (
+                "max_auto_rotation_deg",
+                self.max_auto_rotation_deg,
+                0.0,
+                180.0,
+            ),
+            ("path_check_step_mm", self.path_check_step_mm, 0.1, 100.0),
+            ("max_joint_jump_deg", self.max_joint_jump_deg, 0.0, 360.0),
+        ] {
+            if !(v > 0.0 && v >= min && v <= max) {
+                let range = if min > 0.0 {
+                    format!("from {min} to {max}")
+                } else {
+                    format!("above 0 and at most {max}")
+                };
+                return Err((name, format!("expected a number {range}, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A motion the guard refused, with the numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -57,7 +124,7 @@ pub enum SafetyError {
     #[error("the target or speed is not a finite number")]
     NonFinite,
     /// The controller may not move now.
-    #[error("the robot is not enabled (estop: {estop}, fault: {fault:?})")]
+    #[error("the robot may not move: {}", not_enabled_reason(*.estop, .fault.as_deref()))]
     NotEnabled {
         /// E-stop pressed.
         estop: bool,

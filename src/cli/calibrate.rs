@@ -26,6 +26,7 @@ use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport, calibrate_tcp};
 use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::backend::{Cell, ToolKind};
 use crate::cli::common::{Answer, Session};
+use crate::files::output::OutputTarget;
 use crate::files::tool::{CalibrationRecord, ToolFile};
 use crate::geometry::Location;
 use crate::sim::{Scenario, SimCell, TimeMode};
@@ -115,19 +116,24 @@ pub fn run_error_table(a: &ErrorTableArgs) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        println!("{}", json!({ "rows": rows }));
+        outln!("{}", json!({ "rows": rows }))?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Errors ΔVi (µm), eq. 7, ε = √(Δr² + Δs²) = {:.1} µm ({} model, α = {}°)",
         p.epsilon_um(),
         a.model,
         a.alpha_deg
-    );
-    println!(
+    )?;
+    outln!(
         "{:<14}{:<9}{:>7}{:>11}{:>11}{:>11}",
-        "rotation", "method", "θ", "ΔVx", "ΔVy", "ΔVz"
-    );
+        "rotation",
+        "method",
+        "θ",
+        "ΔVx",
+        "ΔVy",
+        "ΔVz"
+    )?;
     let cell = |v: Option<f64>, applies: bool| match (v, applies) {
         (Some(x), _) => format!("±{x:.1}"),
         (None, true) => "-".to_owned(),
@@ -135,7 +141,7 @@ pub fn run_error_table(a: &ErrorTableArgs) -> anyhow::Result<()> {
     };
     for r in &rows {
         let applies = crate::backend::tcp::error_table::method_applies(r.axis, r.method);
-        println!(
+        outln!(
             "{:<14}{:<9}{:>6.0}°{:>11}{:>11}{:>11}",
             format!("{}A-axis", r.axis.name()),
             r.method.name(),
@@ -143,11 +149,11 @@ pub fn run_error_table(a: &ErrorTableArgs) -> anyhow::Result<()> {
             cell(r.d_vx_um, applies),
             cell(r.d_vy_um, applies),
             cell(r.d_vz_um, applies)
-        );
+        )?;
     }
-    println!(
+    outln!(
         "zA rows follow the geometry: first order (sin θ) in Vx, second order (1 − cos θ) in Vy — Table 1 prints them swapped."
-    );
+    )?;
     Ok(())
 }
 
@@ -179,6 +185,9 @@ pub struct CalibrateTcpArgs {
     /// calibration record; `docs/files.md`).
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
+    /// Replace the --out file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -236,6 +245,7 @@ pub fn operator_to(
 /// Run `seampilot calibrate-tcp` — through the backend thread, as the GUI does.
 pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
     let p = a.params()?;
+    let target = output_target(a.out.as_deref(), a.force, &a.cell, a.params.as_deref())?;
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
     session.operator_to(
         ToolKind::Sensor,
@@ -248,7 +258,7 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
-    if let Some(out) = &a.out {
+    if let Some(out) = &target {
         let record = CalibrationRecord {
             method: format!("sensor-tcp/{}", report.method.name()),
             sigma_um: report.predicted_sigma_um,
@@ -259,11 +269,11 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         save_tool(out, ToolKind::Sensor, report.calibrated_tool, record)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?)?;
     } else {
-        print!("{}", tcp_text(&report, &session.mode));
+        out!("{}", tcp_text(&report, &session.mode))?;
         if let Some(out) = &a.out {
-            println!("tool saved: {}", out.display());
+            outln!("tool saved: {}", out.display())?;
         }
     }
     Ok(())
@@ -277,9 +287,23 @@ fn cell_name(mode: &crate::backend::CellMode) -> String {
     }
 }
 
+/// The `--out` target of a calibration, checked before any work: not the
+/// scenario or parameter file, not a device, not an existing file without `--force`.
+fn output_target(
+    out: Option<&std::path::Path>,
+    force: bool,
+    cell: &CellArgs,
+    params: Option<&std::path::Path>,
+) -> anyhow::Result<Option<OutputTarget>> {
+    let Some(out) = out else { return Ok(None) };
+    let inputs: Vec<(&str, &std::path::Path)> =
+        params.map(|p| ("parameter file", p)).into_iter().collect();
+    Ok(Some(cell.output(out, force, &inputs)?))
+}
+
 /// Write a calibrated tool as a tool file with its calibration record.
 fn save_tool(
-    out: &std::path::Path,
+    out: &OutputTarget,
     kind: ToolKind,
     trans: [f64; 6],
     record: CalibrationRecord,
@@ -291,7 +315,8 @@ fn save_tool(
     let mut f = ToolFile::new(name, Some(kind), &Location::from_array(trans));
     f.trans = trans;
     f.calibration = Some(record);
-    f.save(out)?;
+    out.check()?;
+    f.save(out.path())?;
     Ok(())
 }
 
@@ -466,10 +491,10 @@ pub fn tcp_on_sim(mut scenario: Scenario, seed: u64, p: &TcpParams) -> Result<Tc
 /// Print a Monte Carlo summary.
 pub fn print_summary(m: &McSummary, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string(m)?);
+        outln!("{}", serde_json::to_string(m)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Monte Carlo: {} calibration, {} method, {} runs (seeds {}…{}), {} failed",
         m.procedure,
         m.method,
@@ -477,24 +502,29 @@ pub fn print_summary(m: &McSummary, json: bool) -> anyhow::Result<()> {
         m.seed,
         m.seed + m.runs.saturating_sub(1) as u64,
         m.failed
-    );
-    println!(
+    )?;
+    outln!(
         "{:<26}{:>10}{:>10}{:>10}",
-        "(µm, flange axes)", "x", "y", "z"
-    );
+        "(µm, flange axes)",
+        "x",
+        "y",
+        "z"
+    )?;
     for (name, v) in [
         ("empirical σ", m.sigma_um),
         ("predicted σ (rms)", m.predicted_sigma_um),
         ("mean error", m.mean_error_um),
     ] {
-        println!("{name:<26}{:>10.1}{:>10.1}{:>10.1}", v[0], v[1], v[2]);
+        outln!("{name:<26}{:>10.1}{:>10.1}{:>10.1}", v[0], v[1], v[2])?;
     }
-    println!(
+    outln!(
         "per run: {:.1} moves, {:.2} s robot time, {:.2} iterations",
-        m.mean_moves, m.mean_robot_time_s, m.mean_iterations
-    );
+        m.mean_moves,
+        m.mean_robot_time_s,
+        m.mean_iterations
+    )?;
     for f in &m.failures {
-        println!("  {f}");
+        outln!("  {f}")?;
     }
     Ok(())
 }
@@ -575,6 +605,9 @@ pub struct CalibrateFocusArgs {
     /// calibration record; `docs/files.md`).
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
+    /// Replace the --out file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -600,6 +633,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             "calibrate-focus measures the beam on the analyzer's own line: give --analyzer-port DEVICE with --port"
         );
     }
+    let target = output_target(a.out.as_deref(), a.force, &a.cell, a.params.as_deref())?;
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
     if !a.skip_sensor {
         // The sensor first, accepted as an operator would accept it: the
@@ -635,7 +669,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
-    if let Some(out) = &a.out {
+    if let Some(out) = &target {
         let record = CalibrationRecord {
             method: format!("laser-focus/{}", report.method.name()),
             sigma_um: report.predicted_sigma_um,
@@ -646,11 +680,11 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         save_tool(out, ToolKind::Laser, report.calibrated_tool, record)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?)?;
     } else {
-        print!("{}", focus_text(&report, &session.mode, !a.skip_sensor));
+        out!("{}", focus_text(&report, &session.mode, !a.skip_sensor))?;
         if let Some(out) = &a.out {
-            println!("tool saved: {}", out.display());
+            outln!("tool saved: {}", out.display())?;
         }
     }
     Ok(())

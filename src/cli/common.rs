@@ -15,6 +15,7 @@ use clap::Args;
 
 use crate::backend::serial::{SerialConfig, open_serial_cell};
 use crate::backend::{Cell, StopSignal};
+use crate::files::output::OutputTarget;
 use crate::sim::{Scenario, SimCell, TimeMode};
 
 /// Which cell a subcommand runs on.
@@ -77,6 +78,30 @@ impl CellArgs {
             }
             (None, None) => anyhow::bail!("give --scenario FILE or --port DEVICE"),
         }
+    }
+}
+
+impl CellArgs {
+    /// An output target for a command on this cell, checked at once (before
+    /// any work): the scenario file, when one is given, is one of its inputs.
+    ///
+    /// # Errors
+    /// The output policy's refusal (`files::output`).
+    pub fn output(
+        &self,
+        out: &Path,
+        force: bool,
+        inputs: &[(&str, &Path)],
+    ) -> anyhow::Result<OutputTarget> {
+        let mut t = OutputTarget::new(out, force);
+        if let Some(s) = &self.scenario {
+            t = t.input("scenario file", Path::new(s));
+        }
+        for (role, p) in inputs {
+            t = t.input(role, p);
+        }
+        t.check()?;
+        Ok(t)
     }
 }
 

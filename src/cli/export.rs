@@ -10,6 +10,7 @@ use clap::Args;
 use crate::backend::cell::ToolKind;
 use crate::files::export::{ExportOptions, Format, ToolLoad, export_path_with, export_tool_with};
 use crate::files::import::{choose, import_tools};
+use crate::files::output::OutputTarget;
 use crate::files::path::{PATH_SCHEMA, PathFile};
 use crate::files::tool::{TOOL_SCHEMA, ToolFile};
 
@@ -36,6 +37,9 @@ pub struct ExportArgs {
     /// Where to write; default: standard output.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// The controller's tool slot (KRL `TOOL_DATA[n]`, FANUC `UTOOL[n]`).
     #[arg(long, default_value_t = 1)]
     pub tool_number: u16,
@@ -72,6 +76,9 @@ pub struct ImportArgs {
     /// The tool file to write.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// Which tool, when the file holds several (`TOOL_DATA[2]`, `tGripper`, ...).
     #[arg(long)]
     pub select: Option<String>,
@@ -133,6 +140,13 @@ fn options(args: &ExportArgs) -> anyhow::Result<ExportOptions> {
 /// controller cannot take, an unwritable output.
 pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     let shown = args.input.display().to_string();
+    let target = args
+        .output
+        .as_deref()
+        .map(|o| OutputTarget::new(o, args.force).input("input file", &args.input));
+    if let Some(t) = &target {
+        t.check()?;
+    }
     let text =
         std::fs::read_to_string(&args.input).with_context(|| format!("reading failed: {shown}"))?;
     let schema = schema_of(&text, &shown)?;
@@ -152,17 +166,17 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
             "field `schema`: \"{schema}\" is neither \"{TOOL_SCHEMA}\" nor \"{PATH_SCHEMA}\": {shown}"
         );
     };
-    match &args.output {
-        Some(o) => {
-            std::fs::write(o, out).with_context(|| format!("writing failed: {}", o.display()))?;
-            println!(
+    match &target {
+        Some(t) => {
+            t.write(out.as_bytes())?;
+            outln!(
                 "wrote {} ({}) of the {what} to {}",
                 args.format.label(),
                 args.format.name(),
-                o.display()
-            );
+                t.path().display()
+            )?;
         }
-        None => print!("{out}"),
+        None => out!("{out}")?,
     }
     Ok(())
 }
@@ -174,6 +188,8 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
 /// (with its line), an unwritable output.
 pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
     let shown = args.file.display().to_string();
+    let target = OutputTarget::new(&args.output, args.force).input("controller file", &args.file);
+    target.check()?;
     let text =
         std::fs::read_to_string(&args.file).with_context(|| format!("reading failed: {shown}"))?;
     let file_name = args
@@ -205,11 +221,12 @@ pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
     if args.kind.is_some() {
         tool.kind = args.kind;
     }
+    target.check()?;
     tool.save(&args.output)?;
-    println!(
+    outln!(
         "imported {label} (line {line}) from {shown}: {} -> {}",
         tool.location(),
         args.output.display()
-    );
+    )?;
     Ok(())
 }

@@ -60,12 +60,12 @@ pub fn run_loc(args: &LocArgs) -> anyhow::Result<()> {
     let l = evaluate(&args.expr, &m)?;
     let p = l.decompose();
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({"x": p.x, "y": p.y, "z": p.z, "yaw": p.yaw, "pitch": p.pitch, "roll": p.roll})
-        );
+        )?;
     } else {
-        println!("{p}");
+        outln!("{p}")?;
     }
     Ok(())
 }
@@ -89,11 +89,11 @@ pub fn run_ik(args: &IkArgs) -> anyhow::Result<()> {
     // The nearest first; the others in the order IK found them.
     all.sort_by_key(|q| q.iter().zip(&first).any(|(a, b)| (a - b).abs() > 1e-12));
     if args.json {
-        println!("{}", json!({ "solutions": all }));
+        outln!("{}", json!({ "solutions": all }))?;
     } else {
-        println!("{} solution(s) for flange at {l}:", all.len());
+        outln!("{} solution(s) for flange at {l}:", all.len())?;
         for q in &all {
-            println!("  {}", format_joints(q));
+            outln!("  {}", format_joints(q))?;
         }
     }
     Ok(())

@@ -1,6 +1,24 @@
 //! The command line: `seampilot` alone opens the GUI on the built-in
 //! simulator; each subcommand runs one job headless and prints a report
-//! (`--json` for machines). Errors go to stderr and give a non-zero exit status.
+//! (`--json` for machines). Errors go to stderr and give a non-zero exit status
+//! (the codes: [`exit`], and the README).
+
+/// `println!` that returns the error (as [`StdoutError`]) instead of panicking
+/// when standard output is a closed pipe or a full device: use it with `?`.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::StdoutError)
+    }};
+}
+
+/// `print!` that returns the error instead of panicking (see `outln!`).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::StdoutError)
+    }};
+}
 
 pub mod calibrate;
 pub mod common;
@@ -12,6 +30,7 @@ mod sense;
 mod sim_device;
 mod teach;
 
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -66,14 +85,60 @@ pub fn main_with(gui: impl FnOnce() -> anyhow::Result<()>) -> ExitCode {
     let result = match cli.command {
         None => gui(),
         Some(cmd) => run(cmd),
-    };
+    }
+    // What is still buffered for a pipe or a file must reach it, or say why not.
+    .and_then(|()| Ok(std::io::stdout().flush().map_err(StdoutError)?));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("seampilot: {e:#}");
-            ExitCode::FAILURE
+            ExitCode::from(exit_code_of(&e))
         }
     }
+}
+
+/// Writing to standard output failed (a closed pipe, a full device).
+#[derive(Debug, thiserror::Error)]
+#[error("{}", describe_stdout(.0))]
+pub struct StdoutError(pub std::io::Error);
+
+fn describe_stdout(e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        "standard output was closed before the output was complete (broken pipe)".to_owned()
+    } else {
+        format!("writing to standard output failed, the output is incomplete: {e}")
+    }
+}
+
+/// The process's exit codes (the README lists them).
+pub mod exit {
+    /// Done; a replay's verdict passed.
+    pub const OK: u8 = 0;
+    /// An error: invalid input, a refused output, the cell, standard output.
+    pub const ERROR: u8 = 1;
+    /// Wrong command-line usage (clap's code).
+    pub const USAGE: u8 = 2;
+    /// `replay`: every location visited, the verdict is FAIL.
+    pub const REPLAY_FAIL: u8 = 3;
+    /// `replay`: ended before the last location.
+    pub const REPLAY_INCOMPLETE: u8 = 4;
+    /// `replay`: the sensor lost the seam at a location.
+    pub const REPLAY_SEAM_LOST: u8 = 5;
+}
+
+/// A replay that ran to its verdict, and the verdict failed.
+#[derive(Debug, thiserror::Error)]
+#[error("replay: {verdict}")]
+pub struct ReplayFailed {
+    /// One of the `exit::REPLAY_*` codes.
+    pub code: u8,
+    /// The verdict, in words.
+    pub verdict: String,
+}
+
+fn exit_code_of(e: &anyhow::Error) -> u8 {
+    e.downcast_ref::<ReplayFailed>()
+        .map_or(exit::ERROR, |r| r.code)
 }
 
 fn run(cmd: Command) -> anyhow::Result<()> {

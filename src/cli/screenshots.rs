@@ -16,7 +16,7 @@ pub struct ScreenshotsArgs {
 /// Render and list the files written.
 pub fn run(a: &ScreenshotsArgs) -> anyhow::Result<()> {
     for f in crate::app::screenshots::render_all(&a.out)? {
-        println!("{}", f.display());
+        outln!("{}", f.display())?;
     }
     Ok(())
 }

@@ -33,16 +33,19 @@ pub fn run(args: &SenseArgs) -> anyhow::Result<()> {
         .map_err(|e| anyhow!("cannot move the sensor TCP to {target}: {e}"))?;
     let r = cell.sensor.read()?;
     match (args.json, r.point) {
-        (true, Some(p)) => println!(
+        (true, Some(p)) => outln!(
             "{}",
             json!({"valid": true, "xs": p.xs_mm, "ys": p.ys_mm, "zs": p.zs_mm, "rho": p.rho_deg})
-        ),
-        (true, None) => println!("{}", json!({"valid": false})),
-        (false, Some(p)) => println!(
+        )?,
+        (true, None) => outln!("{}", json!({"valid": false}))?,
+        (false, Some(p)) => outln!(
             "seam at xs {:.3} mm  ys {:.3} mm  zs {:.3} mm  ρs {:.2}°",
-            p.xs_mm, p.ys_mm, p.zs_mm, p.rho_deg
-        ),
-        (false, None) => println!("seam lost"),
+            p.xs_mm,
+            p.ys_mm,
+            p.zs_mm,
+            p.rho_deg
+        )?,
+        (false, None) => outln!("seam lost")?,
     }
     Ok(())
 }

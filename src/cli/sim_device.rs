@@ -100,7 +100,7 @@ pub fn run(args: &SimDeviceArgs) -> anyhow::Result<()> {
             break;
         }
     }
-    println!("{}", serde_json::to_string(&device.counters())?);
+    outln!("{}", serde_json::to_string(&device.counters())?)?;
     Ok(())
 }
 
@@ -114,18 +114,18 @@ fn run_campaign(
     let results = campaign(scenario, &FaultKind::ALL, runs, seed0);
     if json {
         let all: Vec<_> = results.iter().flat_map(|(_, r)| r.iter()).collect();
-        println!("{}", serde_json::to_string_pretty(&all)?);
+        outln!("{}", serde_json::to_string_pretty(&all)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "| fault | runs | struck | recovered | clear error | unclear | robot stopped | executed twice | journal intact | errors |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    )?;
+    outln!("|---|---|---|---|---|---|---|---|---|---|")?;
     let mut ok = true;
     for (s, _) in &results {
         ok &= s.all_hold();
         let errors: Vec<String> = s.errors.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        println!(
+        outln!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.kind,
             s.runs,
@@ -137,7 +137,7 @@ fn run_campaign(
             s.executed_twice,
             s.journal_intact,
             errors.join(", ")
-        );
+        )?;
     }
     anyhow::ensure!(ok, "some runs broke a rule (see the table)");
     Ok(())
@@ -159,10 +159,10 @@ fn run_teach_campaign(
     })?;
     let mut all = Vec::new();
     if !json {
-        println!(
+        outln!(
             "| fault | runs | recovered | clear error | unclear | robot stopped | executed twice | journal intact | locations journalled | errors |"
-        );
-        println!("|---|---|---|---|---|---|---|---|---|---|");
+        )?;
+        outln!("|---|---|---|---|---|---|---|---|---|---|")?;
     }
     let mut ok = true;
     for kind in FaultKind::ALL {
@@ -186,7 +186,7 @@ fn run_teach_campaign(
                 }
             }
             let errors: Vec<String> = errors.iter().map(|(k, v)| format!("{k} {v}")).collect();
-            println!(
+            outln!(
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 kind.name(),
                 rows.len(),
@@ -198,13 +198,13 @@ fn run_teach_campaign(
                 count(&|r| r.journal_problem.is_none()),
                 rows.iter().map(|r| r.journalled).sum::<usize>(),
                 errors.join(", ")
-            );
+            )?;
         }
         all.extend(rows);
     }
     let _ = std::fs::remove_dir(&dir);
     if json {
-        println!("{}", serde_json::to_string_pretty(&all)?);
+        outln!("{}", serde_json::to_string_pretty(&all)?)?;
     }
     anyhow::ensure!(ok, "some runs broke a rule (see the table)");
     Ok(())

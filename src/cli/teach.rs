@@ -26,6 +26,7 @@ use crate::backend::teach::{
     TeachReport, build_path, journal, teach,
 };
 use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
+use crate::files::output::OutputTarget;
 use crate::files::path::PathFile;
 use crate::files::tool::ToolFile;
 use crate::geometry::Location;
@@ -83,6 +84,21 @@ pub struct ToolOverrides {
 }
 
 impl ToolOverrides {
+    /// The tool files given (not `true`), as inputs an output must not replace.
+    fn inputs(&self) -> Vec<(&'static str, &Path)> {
+        [
+            (&self.sensor_tool, "sensor tool file"),
+            (&self.laser_tool, "laser tool file"),
+        ]
+        .into_iter()
+        .filter_map(|(a, role)| {
+            a.as_deref()
+                .filter(|a| *a != "true")
+                .map(|a| (role, Path::new(a)))
+        })
+        .collect()
+    }
+
     /// Refuse `true` tools over serial before anything is opened.
     fn check(&self, cell: &CellArgs) -> anyhow::Result<()> {
         for (arg, flag) in [
@@ -186,6 +202,9 @@ pub struct TeachArgs {
     /// path is saved; a journal given here is kept).
     #[arg(long)]
     pub journal: Option<PathBuf>,
+    /// Replace the --out file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// Run the simulator in real time, this many times faster (to watch, or
     /// to interrupt it).
     #[arg(long, value_name = "SPEED")]
@@ -350,8 +369,8 @@ fn report_json(r: &TeachReport) -> Value {
     })
 }
 
-fn print_summary(r: &TeachReport) {
-    println!(
+fn print_summary(r: &TeachReport) -> anyhow::Result<()> {
+    outln!(
         "{} method{}: {} stops ({} moves), a path of {} locations, {:.1} mm, {:.1} s robot time; ended: {} ({})",
         r.method.name(),
         if r.path.meta.options.is_empty() {
@@ -366,9 +385,9 @@ fn print_summary(r: &TeachReport) {
         r.robot_time_s,
         r.ended.describe(),
         r.end_message
-    );
+    )?;
     if let Some(a) = &r.accuracy {
-        println!(
+        outln!(
             "against the true seam: RMS {:.1} µm, max {:.1} µm (lateral {:.1}, height {:.1} µm RMS); xs to tangent {:.2}° RMS, zs to normal {:.2}° RMS",
             a.rms_um,
             a.max_um,
@@ -376,8 +395,9 @@ fn print_summary(r: &TeachReport) {
             a.height_rms_um,
             a.tangent_rms_deg,
             a.normal_rms_deg
-        );
+        )?;
     }
+    Ok(())
 }
 
 /// Run `seampilot teach`.
@@ -393,11 +413,22 @@ pub fn run_teach(args: &TeachArgs) -> anyhow::Result<()> {
     p.journal = args.journal.clone().or_else(|| default_journal.clone());
     p.validate()?;
     args.tools.check(&args.cell)?;
+    let target = match &args.out {
+        Some(out) => {
+            let mut inputs = args.tools.inputs();
+            if let Some(j) = &p.journal {
+                inputs.push(("journal", j));
+            }
+            Some(args.cell.output(out, args.force, &inputs)?)
+        }
+        None => None,
+    };
     let session = session(open(&args.cell, args.real_time)?, &args.tools, !args.json)?;
     let r = teach_on(&session, &p)?;
     drop(session);
-    if let Some(out) = &args.out {
-        r.path.save(out)?;
+    if let Some(t) = &target {
+        t.check()?;
+        r.path.save(t.path())?;
         if args.journal.is_none()
             && let Some(j) = &default_journal
         {
@@ -410,11 +441,11 @@ pub fn run_teach(args: &TeachArgs) -> anyhow::Result<()> {
         let mut v = report_json(&r);
         v["out"] = json!(args.out);
         v["journal"] = json!(args.journal);
-        println!("{v}");
+        outln!("{v}")?;
     } else {
-        print_summary(&r);
+        print_summary(&r)?;
         if let Some(out) = &args.out {
-            println!("path saved: {}", out.display());
+            outln!("path saved: {}", out.display())?;
         }
     }
     Ok(())
@@ -487,13 +518,13 @@ fn run_compare(args: &TeachArgs) -> anyhow::Result<()> {
                 v
             })
             .collect();
-        println!("{}", Value::Array(v));
+        outln!("{}", Value::Array(v))?;
         return Ok(());
     }
-    println!(
+    outln!(
         "| variant | stops | moves | length mm | robot s | RMS µm | max µm | xs∠t RMS ° | zs∠n RMS ° | ended |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    )?;
+    outln!("|---|---|---|---|---|---|---|---|---|---|")?;
     for (name, r) in &rows {
         let (rms, max, t, n) = r.accuracy.as_ref().map_or(
             (
@@ -511,7 +542,7 @@ fn run_compare(args: &TeachArgs) -> anyhow::Result<()> {
                 )
             },
         );
-        println!(
+        outln!(
             "| {name} | {} | {} | {:.1} | {:.1} | {rms} | {max} | {t} | {n} | {} |",
             r.raw.len(),
             r.moves,
@@ -525,7 +556,7 @@ fn run_compare(args: &TeachArgs) -> anyhow::Result<()> {
                 TeachEnd::Unreachable => "unreachable",
                 TeachEnd::JournalFailed => "journal failed",
             }
-        );
+        )?;
     }
     Ok(())
 }
@@ -601,9 +632,9 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         Err(e) => return Err(e.into()),
     };
     if args.json {
-        println!("{}", replay_json(&r));
+        outln!("{}", replay_json(&r))?;
     } else {
-        println!(
+        outln!(
             "replay of {} with the {} tool: {} of {} locations, {} moves, {:.1} s",
             args.path.display(),
             match kind {
@@ -614,16 +645,39 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
             planned,
             r.moves,
             r.robot_time_s
-        );
+        )?;
         if let Some(f) = &r.focus {
-            println!(
+            outln!(
                 "true focus to seam: RMS {:.1} µm, max {:.1} µm (lateral {:.1}, height {:.1} µm RMS)",
-                f.rms_um, f.max_um, f.lateral_rms_um, f.height_rms_um
-            );
+                f.rms_um,
+                f.max_um,
+                f.lateral_rms_um,
+                f.height_rms_um
+            )?;
         }
-        println!("{}", r.verdict);
+        outln!("{}", r.verdict)?;
     }
-    Ok(())
+    replay_exit(&r)
+}
+
+/// A failing verdict fails the process, with a code per outcome
+/// (`cli::exit`): incomplete, seam lost, or out of bounds.
+fn replay_exit(r: &ReplayReport) -> anyhow::Result<()> {
+    use super::exit;
+    let code = if !r.completed {
+        exit::REPLAY_INCOMPLETE
+    } else if r.readings.iter().any(|x| !x.valid) {
+        exit::REPLAY_SEAM_LOST
+    } else if !r.pass {
+        exit::REPLAY_FAIL
+    } else {
+        return Ok(());
+    };
+    Err(super::ReplayFailed {
+        code,
+        verdict: r.verdict.clone(),
+    }
+    .into())
 }
 
 fn replay_json(r: &ReplayReport) -> Value {
@@ -654,6 +708,9 @@ pub struct RecoverArgs {
     /// Save the recovered path here.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Replace the --out file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// The locations as taught, without the smoothing the teach would have done.
     #[arg(long)]
     pub raw: bool,
@@ -664,6 +721,13 @@ pub struct RecoverArgs {
 
 /// Run `seampilot recover`.
 pub fn run_recover(args: &RecoverArgs) -> anyhow::Result<()> {
+    let target = args
+        .out
+        .as_deref()
+        .map(|o| OutputTarget::new(o, args.force).input("journal", &args.journal));
+    if let Some(t) = &target {
+        t.check()?;
+    }
     let rec = journal::recover(&args.journal)?;
     for w in &rec.warnings {
         eprintln!("seampilot: warning: {w}");
@@ -695,11 +759,12 @@ pub fn run_recover(args: &RecoverArgs) -> anyhow::Result<()> {
             }
         )
     };
-    if let Some(out) = &args.out {
-        path.save(out)?;
+    if let Some(t) = &target {
+        t.check()?;
+        path.save(t.path())?;
     }
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "journal": args.journal,
@@ -710,9 +775,9 @@ pub fn run_recover(args: &RecoverArgs) -> anyhow::Result<()> {
                 "warnings": rec.warnings,
                 "out": args.out,
             })
-        );
+        )?;
     } else {
-        println!(
+        outln!(
             "{}: {} locations taught{}; {} in the path{}",
             args.journal.display(),
             rec.points.len(),
@@ -725,7 +790,7 @@ pub fn run_recover(args: &RecoverArgs) -> anyhow::Result<()> {
                 .as_ref()
                 .map(|o| format!(", saved: {}", o.display()))
                 .unwrap_or_default()
-        );
+        )?;
     }
     Ok(())
 }
@@ -852,9 +917,9 @@ pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
         "ended": ended,
     });
     if args.json {
-        println!("{v}");
+        outln!("{v}")?;
     } else {
-        println!(
+        outln!(
             "{} runs of teach ({} method, Δ = {step} mm) on {}: error RMS {rms_um:.1} µm, max {max_um:.1} µm (95 % of runs below {p95:.1} µm); {:.1} moves, {:.1} s robot time, {:.1} mm per run",
             runs.len(),
             method.name(),
@@ -862,7 +927,7 @@ pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
             mean(&|r| r.moves as f64),
             mean(&|r| r.robot_time_s),
             mean(&|r| r.length_mm)
-        );
+        )?;
     }
     Ok(())
 }

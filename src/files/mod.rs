@@ -3,6 +3,7 @@
 
 pub mod export;
 pub mod import;
+pub mod input;
 pub mod output;
 pub mod path;
 pub mod tool;

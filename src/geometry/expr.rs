@@ -14,12 +14,18 @@
 //! num      := sum of products of signed numbers, with "(" ")"; e.g. 250+1.2, -90/2
 //! ```
 //!
-//! Errors carry the 1-based column where the problem starts.
+//! Errors carry the 1-based column where the problem starts. Nesting is
+//! limited to [`MAX_DEPTH`] levels (a hostile input cannot exhaust the stack)
+//! and every number and result must be finite.
 
 use std::fmt;
 
 use super::kinematics::RobotModel;
 use super::location::{FrameError, Location};
+
+/// The deepest nesting of parentheses, calls and signs the parser follows;
+/// far beyond any location an integrator types, far below the stack's limit.
+pub const MAX_DEPTH: usize = 100;
 
 /// A calculator error, with the 1-based column it points at.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -69,6 +75,7 @@ pub fn eval(input: &str, model: &RobotModel) -> Result<Location, ExprError> {
         chars: input.char_indices().collect(),
         pos: 0,
         model,
+        depth: 0,
     };
     let loc = p.location()?;
     p.skip_ws();
@@ -78,6 +85,12 @@ pub fn eval(input: &str, model: &RobotModel) -> Result<Location, ExprError> {
             p.chars[p.pos].1
         )));
     }
+    if !loc.to_array().iter().all(|v| v.is_finite()) {
+        return Err(ExprError::Syntax {
+            column: 1,
+            message: "the result is not a finite location (a number overflowed)".to_owned(),
+        });
+    }
     Ok(loc)
 }
 
@@ -85,6 +98,8 @@ struct Parser<'a> {
     chars: Vec<(usize, char)>,
     pos: usize,
     model: &'a RobotModel,
+    /// Current nesting depth (terms and factors being parsed).
+    depth: usize,
 }
 
 impl fmt::Debug for Parser<'_> {
@@ -158,7 +173,23 @@ impl Parser<'_> {
         Ok(acc)
     }
 
+    /// One level deeper, refused beyond [`MAX_DEPTH`].
+    fn descend(&mut self) -> Result<(), ExprError> {
+        if self.depth >= MAX_DEPTH {
+            return Err(self.err(format!("nested more than {MAX_DEPTH} levels deep")));
+        }
+        self.depth += 1;
+        Ok(())
+    }
+
     fn term(&mut self) -> Result<Location, ExprError> {
+        self.descend()?;
+        let r = self.term_inner();
+        self.depth -= 1;
+        r
+    }
+
+    fn term_inner(&mut self) -> Result<Location, ExprError> {
         self.skip_ws();
         if self.eat('(') {
             let l = self.location()?;
@@ -253,14 +284,21 @@ impl Parser<'_> {
     }
 
     fn num(&mut self) -> Result<f64, ExprError> {
+        self.skip_ws();
+        let col = self.column();
         let mut acc = self.product()?;
         loop {
             if self.eat('+') {
                 acc += self.product()?;
             } else if self.eat('-') {
                 acc -= self.product()?;
-            } else {
+            } else if acc.is_finite() {
                 return Ok(acc);
+            } else {
+                return Err(ExprError::Syntax {
+                    column: col,
+                    message: "the number overflows (not finite)".to_owned(),
+                });
             }
         }
     }
@@ -287,6 +325,13 @@ impl Parser<'_> {
     }
 
     fn factor(&mut self) -> Result<f64, ExprError> {
+        self.descend()?;
+        let r = self.factor_inner();
+        self.depth -= 1;
+        r
+    }
+
+    fn factor_inner(&mut self) -> Result<f64, ExprError> {
         self.skip_ws();
         if self.eat('-') {
             return Ok(-self.factor()?);
@@ -318,9 +363,16 @@ impl Parser<'_> {
                 .map_or_else(|| "the end".to_owned(), |f| format!("'{f}'"));
             return Err(self.err(format!("expected a number, found {found}")));
         }
-        text.parse::<f64>().map_err(|_| ExprError::Syntax {
-            column: start + 1,
-            message: format!("'{text}' is not a number"),
-        })
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(ExprError::Syntax {
+                column: start + 1,
+                message: format!("'{text}' is too large (not a finite number)"),
+            }),
+            Err(_) => Err(ExprError::Syntax {
+                column: start + 1,
+                message: format!("'{text}' is not a number"),
+            }),
+        }
     }
 }

@@ -8,6 +8,7 @@
 //! while a real-time move runs, so STOP and status queries get through.
 
 pub mod beam;
+pub mod bounds;
 pub mod device;
 pub mod robot;
 pub mod scenario;

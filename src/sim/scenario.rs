@@ -10,9 +10,11 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::workpiece::{SeamShape, Workpiece};
+use super::bounds;
+use super::workpiece::{SeamShape, Workpiece, polyline_corners_fit};
 use crate::backend::devices::SensorInfo;
 use crate::backend::guard::SafetyLimits;
+use crate::files::input::{MAX_INPUT_BYTES, check_input_file, read_text_limited};
 use crate::geometry::{Location, RobotModel, expr};
 
 /// A scenario file that cannot be used.
@@ -472,10 +474,11 @@ impl Scenario {
     /// Unreadable file; syntax; a missing, unknown or ill-typed key; a value
     /// out of range; a degenerate frame; an unknown workpiece kind.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text =
+            read_text_limited(path, MAX_INPUT_BYTES).map_err(|source| ScenarioError::Io {
+                path: path.display().to_string(),
+                source,
+            })?;
         Self::from_str_at(&text, &path.display().to_string(), path.parent())
     }
 
@@ -516,12 +519,56 @@ impl Scenario {
         let ctx = Ctx { text, path };
         let de = toml::Deserializer::parse(text).map_err(|e| ctx.toml_error(&e, None))?;
         let spec: FileSpec = serde_path_to_error::deserialize(de).map_err(|e| {
-            let key = e.path().to_string();
+            let key = clean_key(&e.path().to_string());
             let key = (key != ".").then_some(key);
             ctx.toml_error(e.inner(), key)
         })?;
         ctx.build(spec, dir)
     }
+}
+
+/// A key path as the user wrote it: serde's internal name for a spanned
+/// value removed, and workpieces counted from 1 as in every other message
+/// (`workpiece[0].$__serde_spanned_private_value.length` → `workpiece[1].length`).
+fn clean_key(key: &str) -> String {
+    const INTERNAL: &str = "$__serde_spanned_private_value";
+    let parts: Vec<&str> = key.split('.').filter(|p| *p != INTERNAL).collect();
+    let mut out = parts.join(".");
+    if let Some(rest) = out.strip_prefix("workpiece[")
+        && let Some((n, tail)) = rest.split_once(']')
+        && let Ok(i) = n.parse::<usize>()
+    {
+        out = format!("workpiece[{}]{tail}", i + 1);
+    }
+    out
+}
+
+/// The 1-based line of `key` (`robot.accel_mm_s2`, `seed`) in TOML `text`:
+/// the line of `name = ...` inside the table `[section]`; for keys whose
+/// value carries no position, so a range error still names its line.
+fn line_of_key(text: &str, key: &str) -> Option<usize> {
+    let (section, name) = key.rsplit_once('.').unwrap_or(("", key));
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_owned();
+            continue;
+        }
+        if current == section
+            && let Some(rest) = t.strip_prefix(name)
+            && rest.trim_start().starts_with('=')
+        {
+            return Some(i + 1);
+        }
+    }
+    None
 }
 
 struct Ctx<'a> {
@@ -555,10 +602,31 @@ impl Ctx<'_> {
     ) -> ScenarioError {
         ScenarioError::Invalid {
             path: self.path.to_owned(),
-            line: span.map(|s| self.line_of(s.start)),
+            line: span
+                .map(|s| self.line_of(s.start))
+                .or_else(|| line_of_key(self.text, key)),
             key: Some(key.to_owned()),
             message: message.to_string(),
         }
+    }
+
+    /// A positive number no larger than the cell allows.
+    fn bounded(
+        &self,
+        v: f64,
+        span: Option<std::ops::Range<usize>>,
+        key: &str,
+        max: f64,
+    ) -> Result<f64, ScenarioError> {
+        let v = self.positive(v, span.clone(), key)?;
+        if v > max {
+            return Err(self.err(
+                span,
+                key,
+                format!("{v} is larger than a welding cell allows (at most {max})"),
+            ));
+        }
+        Ok(v)
     }
 
     fn frame(&self, f: &Spanned<FrameSpec>, key: &str) -> Result<Location, ScenarioError> {
@@ -580,8 +648,16 @@ impl Ctx<'_> {
                 }
                 Ok(Location::from_array([v[0], v[1], v[2], v[3], v[4], v[5]]))
             }
-            FrameSpec::Expr(s) => expr::eval(s, &RobotModel::rx90())
-                .map_err(|e| self.err(span, key, format!("in the expression \"{s}\": {e}"))),
+            FrameSpec::Expr(s) => expr::eval(s, &RobotModel::rx90()).map_err(|e| {
+                // A hostile expression can be kilobytes long: quote its start.
+                let shown: String = s.chars().take(60).collect();
+                let more = if shown.len() < s.len() { "…" } else { "" };
+                self.err(
+                    span,
+                    key,
+                    format!("in the expression \"{shown}{more}\": {e}"),
+                )
+            }),
         }
     }
 
@@ -613,6 +689,26 @@ impl Ctx<'_> {
                 format!("expected zero or a positive number, got {v}"),
             ))
         }
+    }
+
+    /// A wavelength the seam's samples can follow.
+    fn min_wavelength(
+        &self,
+        v: f64,
+        span: std::ops::Range<usize>,
+        key: &str,
+    ) -> Result<f64, ScenarioError> {
+        if v < bounds::MIN_WAVELENGTH_MM {
+            return Err(self.err(
+                Some(span),
+                key,
+                format!(
+                    "a wavelength of {v} mm is shorter than the simulator follows (at least {} mm)",
+                    bounds::MIN_WAVELENGTH_MM
+                ),
+            ));
+        }
+        Ok(v)
     }
 
     fn build(&self, spec: FileSpec, dir: Option<&Path>) -> Result<Scenario, ScenarioError> {
@@ -661,6 +757,8 @@ impl Ctx<'_> {
                 Some(d) if p.is_relative() => d.join(p),
                 _ => p,
             };
+            check_input_file(&p, MAX_INPUT_BYTES)
+                .map_err(|e| self.err(None, "robot.model", format!("{e}: {}", p.display())))?;
             RobotModel::from_file(&p).map_err(|e| self.err(None, "robot.model", e))?
         };
         if let Some(q) = &spec.robot.start_joints
@@ -758,9 +856,42 @@ impl Ctx<'_> {
             None => None,
         };
 
+        if let Err((field, message)) = spec.safety.validate() {
+            return Err(self.err(None, &format!("safety.{field}"), message));
+        }
+        if spec.workpieces.len() > bounds::MAX_WORKPIECES {
+            return Err(self.err(
+                spec.workpieces
+                    .get(bounds::MAX_WORKPIECES)
+                    .map(Spanned::span),
+                "workpiece",
+                format!(
+                    "{} workpieces, a cell holds at most {}",
+                    spec.workpieces.len(),
+                    bounds::MAX_WORKPIECES
+                ),
+            ));
+        }
         let mut workpieces = Vec::with_capacity(spec.workpieces.len());
         for (i, w) in spec.workpieces.iter().enumerate() {
             workpieces.push(self.workpiece(i, w)?);
+        }
+        let reach = bounds::reach_mm(
+            &robot.model,
+            &[
+                sensor_tool.assumed,
+                sensor_tool.truth,
+                laser_tool.assumed,
+                laser_tool.truth,
+            ],
+        );
+        let base = Location::from_array(robot.model.base);
+        if let Err(m) = bounds::check_placement(&workpieces, &base, reach) {
+            return Err(self.err(
+                spec.workpieces.get(m.index).map(Spanned::span),
+                &format!("workpiece[{}]", m.index + 1),
+                m.message,
+            ));
         }
 
         let start = StartPoses {
@@ -900,33 +1031,56 @@ impl Ctx<'_> {
                 )
             })
         };
-        let pos = |v: &Option<Spanned<f64>>, name: &str| -> Result<f64, ScenarioError> {
-            let (x, span) = req(v, name)?;
-            self.positive(x, Some(span), &k(name))
-        };
+        // Required, positive and within the cell: a length along the seam,
+        // or a size (radius, lead, wavelength).
+        let bounded =
+            |v: &Option<Spanned<f64>>, name: &str, max: f64| -> Result<f64, ScenarioError> {
+                let (x, span) = req(v, name)?;
+                self.bounded(x, Some(span), &k(name), max)
+            };
+        let length = |v: &Option<Spanned<f64>>| bounded(v, "length", bounds::MAX_LENGTH_MM);
+        let size = |v: &Option<Spanned<f64>>, name: &str| bounded(v, name, bounds::MAX_SIZE_MM);
         let opt =
             |v: &Option<Spanned<f64>>, default: f64| v.as_ref().map_or(default, |s| *s.get_ref());
 
         let shape = match kind {
             "calibration_plates" => SeamShape::CalibrationPlates {
                 length: match &w.length {
-                    Some(s) => self.positive(*s.get_ref(), Some(s.span()), &k("length"))?,
+                    Some(_) => length(&w.length)?,
                     None => 300.0,
                 },
                 width: match &w.width {
-                    Some(s) => self.positive(*s.get_ref(), Some(s.span()), &k("width"))?,
+                    Some(_) => size(&w.width, "width")?,
                     None => 100.0,
                 },
-                unevenness: opt(&w.unevenness_um, 0.0) * 1e-3,
+                unevenness: match &w.unevenness_um {
+                    Some(s) => {
+                        let v =
+                            self.non_negative(*s.get_ref(), Some(s.span()), &k("unevenness_um"))?;
+                        if v > bounds::MAX_UNEVENNESS_UM {
+                            return Err(self.err(
+                                Some(s.span()),
+                                &k("unevenness_um"),
+                                format!(
+                                    "{v} is larger than a welding cell allows (at most {})",
+                                    bounds::MAX_UNEVENNESS_UM
+                                ),
+                            ));
+                        }
+                        v
+                    }
+                    None => 0.0,
+                } * 1e-3,
                 unevenness_wavelength: match &w.unevenness_wavelength {
                     Some(s) => {
-                        self.positive(*s.get_ref(), Some(s.span()), &k("unevenness_wavelength"))?
+                        let v = size(&w.unevenness_wavelength, "unevenness_wavelength")?;
+                        self.min_wavelength(v, s.span(), &k("unevenness_wavelength"))?
                     }
                     None => 150.0,
                 },
             },
             "line" => SeamShape::Line {
-                length: pos(&w.length, "length")?,
+                length: length(&w.length)?,
             },
             "arc" => {
                 let (angle_deg, span) = req(&w.angle_deg, "angle_deg")?;
@@ -937,20 +1091,40 @@ impl Ctx<'_> {
                         format!("expected a swept angle 0 < |a| ≤ 350°, got {angle_deg}"),
                     ));
                 }
-                SeamShape::Arc {
-                    radius: pos(&w.radius, "radius")?,
-                    angle_deg,
+                let radius = size(&w.radius, "radius")?;
+                let arc_mm = radius * angle_deg.abs().to_radians();
+                if arc_mm > bounds::MAX_LENGTH_MM {
+                    return Err(self.err(
+                        Some(span),
+                        &k("angle_deg"),
+                        format!(
+                            "the arc is {arc_mm:.0} mm long, longer than a welding cell allows (at most {} mm)",
+                            bounds::MAX_LENGTH_MM
+                        ),
+                    ));
                 }
+                SeamShape::Arc { radius, angle_deg }
             }
             "sine" => {
                 let (amplitude, span) = req(&w.amplitude, "amplitude")?;
-                if !amplitude.is_finite() {
-                    return Err(self.err(Some(span), &k("amplitude"), "expected a finite number"));
+                if !(amplitude.abs() <= bounds::MAX_SIZE_MM) {
+                    return Err(self.err(
+                        Some(span),
+                        &k("amplitude"),
+                        format!(
+                            "expected a finite number of at most ±{} mm, got {amplitude}",
+                            bounds::MAX_SIZE_MM
+                        ),
+                    ));
+                }
+                let wavelength = size(&w.wavelength, "wavelength")?;
+                if let Some(s) = &w.wavelength {
+                    self.min_wavelength(wavelength, s.span(), &k("wavelength"))?;
                 }
                 SeamShape::Sine {
-                    length: pos(&w.length, "length")?,
+                    length: length(&w.length)?,
                     amplitude,
-                    wavelength: pos(&w.wavelength, "wavelength")?,
+                    wavelength,
                 }
             }
             "polyline" => {
@@ -962,11 +1136,43 @@ impl Ctx<'_> {
                     )
                 })?;
                 let points = pts.get_ref().clone();
-                if points.len() < 2 {
+                if points.len() < 2 || points.len() > bounds::MAX_POINTS {
                     return Err(self.err(
                         Some(pts.span()),
                         &k("points"),
-                        "expected at least two points [[x, y], ...]",
+                        format!(
+                            "expected 2 to {} points [[x, y], ...], got {}",
+                            bounds::MAX_POINTS,
+                            points.len()
+                        ),
+                    ));
+                }
+                if let Some(c) = points
+                    .iter()
+                    .flatten()
+                    .find(|c| !(c.abs() <= bounds::MAX_SIZE_MM))
+                {
+                    return Err(self.err(
+                        Some(pts.span()),
+                        &k("points"),
+                        format!(
+                            "a coordinate of {c} mm: expected finite numbers within ±{} mm",
+                            bounds::MAX_SIZE_MM
+                        ),
+                    ));
+                }
+                let total_mm: f64 = points
+                    .windows(2)
+                    .map(|p| (p[0][0] - p[1][0]).hypot(p[0][1] - p[1][1]))
+                    .sum();
+                if total_mm > bounds::MAX_LENGTH_MM {
+                    return Err(self.err(
+                        Some(pts.span()),
+                        &k("points"),
+                        format!(
+                            "the polyline is {total_mm:.0} mm long, longer than a welding cell allows (at most {} mm)",
+                            bounds::MAX_LENGTH_MM
+                        ),
                     ));
                 }
                 for pair in points.windows(2) {
@@ -980,7 +1186,11 @@ impl Ctx<'_> {
                 }
                 let corner_radius = match &w.corner_radius {
                     Some(s) => {
-                        self.non_negative(*s.get_ref(), Some(s.span()), &k("corner_radius"))?
+                        let r =
+                            self.non_negative(*s.get_ref(), Some(s.span()), &k("corner_radius"))?;
+                        polyline_corners_fit(&points, r)
+                            .map_err(|m| self.err(Some(s.span()), &k("corner_radius"), m))?;
+                        r
                     }
                     None => 0.0,
                 };
@@ -990,15 +1200,31 @@ impl Ctx<'_> {
                 }
             }
             "helix" => SeamShape::Helix {
-                radius: pos(&w.radius, "radius")?,
-                lead: pos(&w.lead, "lead")?,
-                length: pos(&w.length, "length")?,
-                start_deg: opt(&w.start_deg, 0.0),
+                radius: size(&w.radius, "radius")?,
+                lead: size(&w.lead, "lead")?,
+                length: length(&w.length)?,
+                start_deg: match &w.start_deg {
+                    Some(s) if !s.get_ref().is_finite() => {
+                        return Err(self.err(
+                            Some(s.span()),
+                            &k("start_deg"),
+                            "expected a finite number",
+                        ));
+                    }
+                    _ => opt(&w.start_deg, 0.0),
+                },
             },
             _ => unreachable!("kinds are checked above"),
         };
+        if w.gaps.len() > bounds::MAX_POINTS {
+            return Err(self.err(
+                table_span.clone(),
+                &k("gaps"),
+                format!("{} gaps, at most {}", w.gaps.len(), bounds::MAX_POINTS),
+            ));
+        }
         for g in &w.gaps {
-            if !(g[0] < g[1]) {
+            if !(g[0] < g[1]) || !g[0].is_finite() || !g[1].is_finite() {
                 return Err(self.err(
                     table_span.clone(),
                     &k("gaps"),

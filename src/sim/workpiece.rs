@@ -457,6 +457,47 @@ impl Workpiece {
     }
 }
 
+/// Whether corners rounded at `r` fit the polyline through `points`: each
+/// fillet takes `r·tan(|turn|/2)` of both segments beside its corner, and
+/// the two fillets of a segment must not take more than its length (a
+/// polyline that doubles back needs an endless fillet).
+///
+/// # Errors
+/// The first corner (1-based point number) whose fillet does not fit, and why.
+pub fn polyline_corners_fit(points: &[[f64; 2]], r: f64) -> Result<(), String> {
+    if r == 0.0 || points.len() < 3 {
+        return Ok(());
+    }
+    let pts: Vec<Vector2<f64>> = points.iter().map(|p| Vector2::new(p[0], p[1])).collect();
+    // The length each corner takes from its two segments (0 at the ends).
+    let mut take = vec![0.0; pts.len()];
+    for i in 1..pts.len() - 1 {
+        let d1 = (pts[i] - pts[i - 1]).normalize();
+        let d2 = (pts[i + 1] - pts[i]).normalize();
+        let angle = (d1.x * d2.y - d1.y * d2.x).atan2(d1.dot(&d2).clamp(-1.0, 1.0));
+        take[i] = r * (angle.abs() / 2.0).tan();
+        if !take[i].is_finite() || angle.abs().to_degrees() > 179.0 {
+            return Err(format!(
+                "the polyline doubles back at point {} (turns {:.1}°): no corner radius fits",
+                i + 1,
+                angle.abs().to_degrees()
+            ));
+        }
+    }
+    for i in 1..pts.len() {
+        let len = (pts[i] - pts[i - 1]).norm();
+        let need = take[i - 1] + take[i];
+        if need > len + 1e-9 {
+            return Err(format!(
+                "a corner radius of {r} mm does not fit: the fillets at points {} and {} need {need:.1} mm of the {len:.1} mm segment between them",
+                i,
+                i + 1
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Segments and fillets through `points` with corners rounded at `r`.
 fn polyline_pieces(points: &[[f64; 2]], r: f64) -> Vec<Piece> {
     let pts: Vec<Vector2<f64>> = points.iter().map(|p| Vector2::new(p[0], p[1])).collect();
@@ -512,6 +553,18 @@ fn polyline_pieces(points: &[[f64; 2]], r: f64) -> Vec<Piece> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn corners_that_do_not_fit_are_named() {
+        let back = [[0.0, 0.0], [50.0, 0.0], [49.0, 0.0]];
+        let e = polyline_corners_fit(&back, 5.0).expect_err("doubles back");
+        assert!(e.contains("doubles back at point 2"), "{e}");
+        polyline_corners_fit(&back, 0.0).expect("a sharp reversal needs no fillet");
+        let square = [[0.0, 0.0], [50.0, 0.0], [50.0, 50.0], [0.0, 50.0]];
+        polyline_corners_fit(&square, 25.0).expect("two 25 mm fillets on 50 mm");
+        let e = polyline_corners_fit(&square, 1000.0).expect_err("too large");
+        assert!(e.contains("corner radius of 1000 mm"), "{e}");
+    }
 
     #[test]
     fn polyline_fillet_joins_smoothly() {
