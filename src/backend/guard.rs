@@ -411,6 +411,40 @@ impl<R: Robot> Robot for SafetyGuard<R> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn not_enabled_says_why_in_words() {
+        let m = SafetyError::NotEnabled {
+            estop: true,
+            fault: None,
+        }
+        .to_string();
+        assert_eq!(m, "the robot may not move: the emergency stop is pressed");
+        let m = SafetyError::NotEnabled {
+            estop: false,
+            fault: Some("overtemperature J3".into()),
+        }
+        .to_string();
+        assert!(
+            m.ends_with("the controller reports a fault: overtemperature J3"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn limits_of_no_cell_are_refused() {
+        let mut l = SafetyLimits::default();
+        l.validate().expect("the defaults");
+        l.max_speed_mm_s = 0.0;
+        assert_eq!(l.validate().map_err(|e| e.0), Err("max_speed_mm_s"));
+        let mut l = SafetyLimits::default();
+        l.workspace_min_mm[2] = 2000.0;
+        let e = l.validate().expect_err("min above max");
+        assert!(e.1.contains("z is 2000"), "{}", e.1);
+        let mut l = SafetyLimits::default();
+        l.path_check_step_mm = 1e-9;
+        assert_eq!(l.validate().map_err(|e| e.0), Err("path_check_step_mm"));
+    }
+
     use super::*;
 
     #[test]

@@ -222,7 +222,8 @@ impl Session {
                 kind: MotionKind::Joint,
             },
         ])
-        .map_err(|e| anyhow::anyhow!("cannot move to the {what} {target}: {e}"))
+        // The backend's error names the target already ("move to X: ...").
+        .map_err(|e| anyhow::anyhow!("cannot move to the {what}: {e}"))
     }
 
     /// Run a procedure; returns its result and every event it emitted.
