@@ -91,7 +91,8 @@ pub fn main_with(gui: impl FnOnce() -> anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("seampilot: {e:#}");
+            // A failed `eprintln!` would panic: stderr's errors are ignored.
+            let _ = writeln!(std::io::stderr(), "seampilot: {}", message_of(&e));
             ExitCode::from(exit_code_of(&e))
         }
     }
@@ -136,6 +137,22 @@ pub struct ReplayFailed {
     pub verdict: String,
 }
 
+/// The error and its causes, each said once: many of our errors print their
+/// source in their own message already (`{during}: {source}`), and anyhow's
+/// `{:#}` would print it again.
+#[must_use]
+pub fn message_of(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg.push_str(": ");
+            msg.push_str(&c);
+        }
+    }
+    msg
+}
+
 fn exit_code_of(e: &anyhow::Error) -> u8 {
     e.downcast_ref::<ReplayFailed>()
         .map_or(exit::ERROR, |r| r.code)
@@ -157,5 +174,37 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Teach(a) => teach::run_teach(&a),
         Command::Replay(a) => teach::run_replay(&a),
         Command::Recover(a) => teach::run_recover(&a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("teach: {source}")]
+    struct Outer {
+        source: std::io::Error,
+    }
+
+    #[test]
+    fn a_cause_in_the_message_is_not_repeated() {
+        let e = anyhow::Error::new(Outer {
+            source: std::io::Error::other("the journal's disk is full"),
+        });
+        assert_eq!(format!("{e:#}").matches("disk is full").count(), 2);
+        assert_eq!(message_of(&e), "teach: the journal's disk is full");
+        let e = anyhow::Error::new(std::io::Error::other("inner")).context("outer");
+        assert_eq!(message_of(&e), "outer: inner");
+    }
+
+    #[test]
+    fn a_failed_replay_has_its_own_exit_code() {
+        let e = anyhow::Error::new(ReplayFailed {
+            code: exit::REPLAY_SEAM_LOST,
+            verdict: "seam lost at 3 of 12 locations".into(),
+        });
+        assert_eq!(exit_code_of(&e), 5);
+        assert_eq!(exit_code_of(&anyhow::anyhow!("other")), exit::ERROR);
     }
 }
