@@ -789,9 +789,10 @@ fn a_silent_controller_fails_the_handshake_naming_the_port() {
         StopSignal::new(),
     )
     .expect_err("silent");
+    // 0.1 + 0.2 + 0.4 s: each timeout doubles the next wait (`serial::rtt`).
     assert_eq!(
         e.to_string(),
-        format!("no reply after 0.30 s to HELLO (3 attempts) on {PORT}")
+        format!("no reply after 0.70 s to HELLO (3 attempts) on {PORT}")
     );
     assert_eq!(count(&log, "HELLO"), 3);
 }

@@ -17,6 +17,8 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::thread;
 use std::time::{Duration, Instant};
 
+use super::rtt::ReplyTimer;
+
 use serde::{Deserialize, Serialize};
 
 use super::protocol::{
@@ -90,8 +92,11 @@ impl Connector for PortConnector {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LinkTimings {
-    /// Wait this long for a reply (s).
+    /// Wait at least this long for a reply (s); on a slower line the wait
+    /// follows the reply time measured (`serial::rtt`).
     pub reply_timeout_s: f64,
+    /// Never wait longer than this for a reply (s), however slow the line.
+    pub max_reply_timeout_s: f64,
     /// Extra attempts of an idempotent request after a timeout.
     pub retries: u32,
     /// Period of the PC's heartbeat (s); the controller stops motion after
@@ -119,6 +124,7 @@ impl Default for LinkTimings {
     fn default() -> Self {
         Self {
             reply_timeout_s: 0.3,
+            max_reply_timeout_s: 3.0,
             retries: 2,
             heartbeat_period_s: 0.1,
             motion_poll_s: 0.5,
@@ -301,6 +307,8 @@ pub(super) struct Shared {
     resync: AtomicBool,
     /// When STOP was last sent during the current raise (`None`: lowered).
     last_stop: Mutex<Option<Instant>>,
+    /// The reply time the line has, and the timeout it implies.
+    reply_timer: Mutex<ReplyTimer>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -377,6 +385,7 @@ impl Link {
             reason: e.to_string(),
             port: port.clone(),
         })?;
+        let reply_timer = ReplyTimer::new(timings.reply_timeout_s, timings.max_reply_timeout_s);
         let sh = Arc::new(Shared {
             port: port.clone(),
             timings,
@@ -396,6 +405,7 @@ impl Link {
             shutdown: AtomicBool::new(false),
             resync: AtomicBool::new(false),
             last_stop: Mutex::new(None),
+            reply_timer: Mutex::new(reply_timer),
         });
         let link = Self {
             sh: Arc::clone(&sh),
@@ -427,6 +437,13 @@ impl Link {
     #[must_use]
     pub fn port(&self) -> &str {
         &self.sh.port
+    }
+
+    /// The line's smoothed reply time and the reply timeout now in force (s).
+    #[must_use]
+    pub fn reply_time(&self) -> (Option<f64>, f64) {
+        let t = lock(&self.sh.reply_timer);
+        (t.smoothed_s(), t.timeout_s())
     }
 
     /// The line's counters.
@@ -545,8 +562,9 @@ impl Shared {
         } else {
             1
         };
-        let timeout = secs(self.timings.reply_timeout_s);
+        let mut waited_s = 0.0;
         for attempt in 0..attempts {
+            let timeout = self.reply_timeout();
             if !self.is_up() {
                 return Err(self.disconnected());
             }
@@ -562,7 +580,12 @@ impl Shared {
                 self.forget_reply(seq);
                 return Err(e);
             }
-            match rx.recv_timeout(timeout) {
+            let sent = Instant::now();
+            let answer = rx.recv_timeout(timeout);
+            if matches!(answer, Ok(Answer::Body(..))) {
+                self.observe_reply(sent.elapsed());
+            }
+            match answer {
                 Ok(Answer::Body(ReplyBody::Ok(fields), mark)) => return Ok((fields, mark)),
                 Ok(Answer::Body(ReplyBody::Err { code, message }, _)) => {
                     return Err(self.remote(code, &message));
@@ -573,6 +596,8 @@ impl Shared {
                 Err(mpsc::RecvTimeoutError::Timeout) => {
                     self.forget_reply(seq);
                     LinkStats::bump(&self.stats.timeouts);
+                    self.observe_timeout();
+                    waited_s += timeout.as_secs_f64();
                 }
             }
         }
@@ -583,8 +608,24 @@ impl Shared {
                 if attempts == 1 { "" } else { "s" },
                 self.port
             ),
-            after_s: f64::from(attempts) * self.timings.reply_timeout_s,
+            after_s: waited_s,
         })
+    }
+
+    /// How long to wait for the next reply: the line's measured reply time
+    /// with its margin, within the configured bounds.
+    pub(super) fn reply_timeout(&self) -> Duration {
+        secs(lock(&self.reply_timer).timeout_s())
+    }
+
+    /// A reply arrived `after` its request was sent.
+    pub(super) fn observe_reply(&self, after: Duration) {
+        lock(&self.reply_timer).reply(after.as_secs_f64());
+    }
+
+    /// A request got no reply within [`Self::reply_timeout`].
+    pub(super) fn observe_timeout(&self) {
+        lock(&self.reply_timer).timed_out();
     }
 
     /// The device error for `ERR code message` (or a failed motion).

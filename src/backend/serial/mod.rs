@@ -12,6 +12,7 @@ pub mod laser;
 pub mod link;
 pub mod protocol;
 pub mod robot;
+pub mod rtt;
 pub mod sensor;
 
 use std::sync::Arc;

@@ -92,7 +92,9 @@ impl SerialRobot {
     ) -> Result<Option<MoveReport>, DeviceError> {
         let sh = &self.link.sh;
         let poll = Duration::from_secs_f64(sh.timings.stop_poll_s.max(2e-4));
-        let deadline = Instant::now() + Duration::from_secs_f64(sh.timings.reply_timeout_s);
+        let sent = Instant::now();
+        let timeout = sh.reply_timeout();
+        let deadline = sent + timeout;
         loop {
             if sh.stop.is_raised() {
                 // STOP now; whether or not the motion was accepted, the
@@ -101,8 +103,12 @@ impl SerialRobot {
                 return Ok(None);
             }
             match reply.recv_timeout(poll) {
-                Ok(Answer::Body(ReplyBody::Ok(_), _)) => return Ok(None),
+                Ok(Answer::Body(ReplyBody::Ok(_), _)) => {
+                    sh.observe_reply(sent.elapsed());
+                    return Ok(None);
+                }
                 Ok(Answer::Body(ReplyBody::Err { code, message }, _)) => {
+                    sh.observe_reply(sent.elapsed());
                     sh.forget_motion(seq);
                     return Err(sh.remote(code, &message));
                 }
@@ -119,6 +125,7 @@ impl SerialRobot {
             if Instant::now() >= deadline {
                 sh.forget_reply(seq);
                 sh.stats.count_timeout();
+                sh.observe_timeout();
                 // Never send it again: ask what became of it.
                 let resolution = self.resolve(seq);
                 if let Ok(ev) = motion.try_recv() {
@@ -137,7 +144,7 @@ impl SerialRobot {
                                 "MOVE {seq} (the controller never received it; not sent again) on {}",
                                 self.link.port()
                             ),
-                            after_s: sh.timings.reply_timeout_s,
+                            after_s: timeout.as_secs_f64(),
                         })
                     }
                     Err(e) => {
