@@ -15,6 +15,7 @@ use clap::Args;
 
 use crate::backend::serial::{SerialConfig, open_serial_cell};
 use crate::backend::{Cell, StopSignal};
+use crate::cli::progress::{PROGRESS_EVERY, ProgressLine};
 use crate::files::output::OutputTarget;
 use crate::sim::{Scenario, SimCell, TimeMode};
 
@@ -238,15 +239,30 @@ impl Session {
         use crate::backend::thread::{Command, Event};
         self.backend.send(Command::Start(request))?;
         let mut events = Vec::new();
+        let started = std::time::Instant::now();
+        let mut progress = ProgressLine::new(started, PROGRESS_EVERY);
         loop {
+            let now = std::time::Instant::now();
+            if now.duration_since(started) > std::time::Duration::from_hours(1) {
+                anyhow::bail!("the procedure did not finish within an hour");
+            }
+            if self.verbose
+                && let Some(line) = progress.due(now)
+            {
+                eprintln!("{line}");
+            }
             let Some(e) = self
                 .backend
-                .recv_timeout(std::time::Duration::from_hours(1))
+                .recv_timeout(std::time::Duration::from_millis(250))
             else {
-                anyhow::bail!("the procedure did not finish within an hour");
+                if !self.backend.is_alive() {
+                    anyhow::bail!("the backend thread ended without the procedure's result");
+                }
+                continue;
             };
             match e {
                 Event::Procedure(p) => {
+                    progress.event(std::time::Instant::now(), &p);
                     if self.verbose
                         && let crate::backend::ProcedureEvent::Step { index, total, name } = &p
                     {

@@ -25,6 +25,7 @@ pub mod common;
 mod export;
 mod loc;
 mod monte_carlo;
+pub mod progress;
 mod screenshots;
 mod sense;
 mod sim_device;
