@@ -31,13 +31,12 @@ fn run_in(dir: &Path, args: &[&str], limit: Duration) -> Output {
     let pid = child.id();
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || tx.send(child.wait_with_output()));
-    match rx.recv_timeout(limit) {
-        Ok(out) => out.expect("output"),
-        Err(_) => {
-            let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
-            let shown: Vec<String> = args.iter().map(|a| a.chars().take(80).collect()).collect();
-            panic!("runaway: {shown:?} still running after {limit:?}");
-        }
+    if let Ok(out) = rx.recv_timeout(limit) {
+        out.expect("output")
+    } else {
+        let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
+        let shown: Vec<String> = args.iter().map(|a| a.chars().take(80).collect()).collect();
+        panic!("runaway: {shown:?} still running after {limit:?}");
     }
 }
 

@@ -432,16 +432,22 @@ mod tests {
 
     #[test]
     fn limits_of_no_cell_are_refused() {
-        let mut l = SafetyLimits::default();
-        l.validate().expect("the defaults");
-        l.max_speed_mm_s = 0.0;
+        SafetyLimits::default().validate().expect("the defaults");
+        let l = SafetyLimits {
+            max_speed_mm_s: 0.0,
+            ..SafetyLimits::default()
+        };
         assert_eq!(l.validate().map_err(|e| e.0), Err("max_speed_mm_s"));
-        let mut l = SafetyLimits::default();
-        l.workspace_min_mm[2] = 2000.0;
+        let l = SafetyLimits {
+            workspace_min_mm: [-1000.0, -1000.0, 2000.0],
+            ..SafetyLimits::default()
+        };
         let e = l.validate().expect_err("min above max");
         assert!(e.1.contains("z is 2000"), "{}", e.1);
-        let mut l = SafetyLimits::default();
-        l.path_check_step_mm = 1e-9;
+        let l = SafetyLimits {
+            path_check_step_mm: 1e-9,
+            ..SafetyLimits::default()
+        };
         assert_eq!(l.validate().map_err(|e| e.0), Err("path_check_step_mm"));
     }
 

@@ -101,7 +101,7 @@ impl OutputTarget {
         }
         match std::fs::metadata(&self.path) {
             Ok(m) if !m.is_file() => Err(OutputError::NotRegular {
-                kind: kind_of(&m.file_type()),
+                kind: kind_of(m.file_type()),
                 path: shown,
             }),
             Ok(_) if !self.force => Err(OutputError::Exists { path: shown }),
@@ -122,7 +122,7 @@ impl OutputTarget {
 }
 
 /// What a non-regular file is, in words.
-fn kind_of(t: &std::fs::FileType) -> &'static str {
+fn kind_of(t: std::fs::FileType) -> &'static str {
     #[cfg(unix)]
     {
         use std::os::unix::fs::FileTypeExt;
