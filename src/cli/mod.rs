@@ -26,6 +26,7 @@ mod export;
 mod loc;
 mod monte_carlo;
 pub mod progress;
+mod reliability;
 mod screenshots;
 mod sense;
 mod sim_device;
@@ -76,6 +77,9 @@ pub enum Command {
     Replay(teach::ReplayArgs),
     /// Recover a path from the journal of an interrupted teach.
     Recover(teach::RecoverArgs),
+    /// Run this binary against hostile input and conditions and judge every
+    /// case (`docs/reliability.md`).
+    Reliability(reliability::ReliabilityArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -175,6 +179,7 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Teach(a) => teach::run_teach(&a),
         Command::Replay(a) => teach::run_replay(&a),
         Command::Recover(a) => teach::run_recover(&a),
+        Command::Reliability(a) => reliability::run(&a),
     }
 }
 

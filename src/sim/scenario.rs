@@ -527,6 +527,15 @@ impl Scenario {
     }
 }
 
+/// A number as a message shows it: `1e308`, not 309 digits.
+fn short_number(v: f64) -> String {
+    if v.abs() >= 1e6 {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 /// A key path as the user wrote it: serde's internal name for a spanned
 /// value removed, and workpieces counted from 1 as in every other message
 /// (`workpiece[0].$__serde_spanned_private_value.length` → `workpiece[1].length`).
@@ -624,7 +633,10 @@ impl Ctx<'_> {
             return Err(self.err(
                 span,
                 key,
-                format!("{v} is larger than a welding cell allows (at most {max})"),
+                format!(
+                    "{} is larger than a welding cell allows (at most {max})",
+                    short_number(v)
+                ),
             ));
         }
         Ok(v)
