@@ -493,13 +493,16 @@ fn an_unreachable_start_names_its_target_once() {
 #[test]
 fn the_reliability_campaign_has_no_bad_outcome() {
     let d = tempfile::tempdir().expect("tempdir");
-    let o = run_in(d.path(), &["reliability", "--json"], Duration::from_secs(120));
+    let o = run_in(
+        d.path(),
+        &["reliability", "--json"],
+        Duration::from_secs(120),
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     let cases = v.as_array().expect("cases");
     assert!(cases.len() >= 30, "{}", cases.len());
     for c in cases {
-        let outcome = c["outcome"].as_str().expect("outcome");
-        assert!(matches!(outcome, "ok" | "clear_error"), "{c}");
+        assert_eq!(c["pass"], true, "{c}");
     }
 }

@@ -26,6 +26,10 @@ pub struct ReliabilityArgs {
     /// Print every case as JSON instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Run the cases against another seampilot binary (e.g. an older
+    /// build, to compare); default: this one.
+    #[arg(long, value_name = "PATH")]
+    pub binary: Option<PathBuf>,
 }
 
 /// How a case ended.
@@ -46,6 +50,10 @@ pub enum Outcome {
     Hang,
     /// A file that had to survive was changed or removed.
     DataLost,
+    /// Exit 0 on input that must be refused (silently accepted nonsense).
+    Accepted,
+    /// Exit 0 where a failing verdict needs its own code.
+    WrongExit,
 }
 
 impl Outcome {
@@ -58,6 +66,8 @@ impl Outcome {
             Self::Abort => "abort",
             Self::Hang => "hang",
             Self::DataLost => "data lost",
+            Self::Accepted => "accepted nonsense",
+            Self::WrongExit => "wrong exit code",
         }
     }
 }
@@ -79,8 +89,9 @@ struct Case {
     args: Vec<String>,
     keep: Vec<&'static str>,
     stdout: Stdout,
-    /// The exit code that counts as `ok` (0, or a replay verdict's code).
-    ok_code: i32,
+    /// The exit code that counts as `ok` (0, or a replay verdict's code);
+    /// `None`: the input must be refused with a clear error.
+    ok_code: Option<i32>,
     limit: Duration,
 }
 
@@ -91,7 +102,7 @@ fn case(name: &'static str, files: &[(&'static str, String)], args: &[&str]) -> 
         args: args.iter().map(|a| (*a).to_owned()).collect(),
         keep: files.iter().map(|f| f.0).collect(),
         stdout: Stdout::Piped,
-        ok_code: 0,
+        ok_code: None,
         limit: Duration::from_secs(30),
     }
 }
@@ -103,6 +114,8 @@ pub struct CaseResult {
     pub case: String,
     /// How it ended.
     pub outcome: Outcome,
+    /// It ended as it must: refused clearly, or the expected exit code.
+    pub pass: bool,
     /// The exit code, if it exited.
     pub code: Option<i32>,
     /// The wall time (s).
@@ -328,18 +341,10 @@ fn cases() -> Vec<Case> {
                 &format!("{}trans(600){}", "(".repeat(7500), ")".repeat(7500)),
             ],
         ),
-        case(
-            "a good scenario (control)",
-            &[("s.toml", scenario("", LINE))],
-            &[
-                "sense",
-                "--scenario",
-                "s.toml",
-                "--at",
-                "trans(600,0,-600,0,180,0)",
-            ],
-        ),
     ];
+    let mut control = sense_case("a good scenario (control)", scenario("", LINE));
+    control.ok_code = Some(0);
+    v.push(control);
     let mut closed = case(
         "error-table into a pipe already closed",
         &[],
@@ -385,7 +390,7 @@ fn cases() -> Vec<Case> {
     ] {
         let mut c = case(name, &[], &[]);
         c.args = teach_then(offset);
-        c.ok_code = i32::from(code);
+        c.ok_code = Some(i32::from(code));
         v.push(c);
     }
     v
@@ -397,7 +402,12 @@ fn cases() -> Vec<Case> {
 /// A case ended in an outcome other than `ok` or `clear error`, or the
 /// campaign could not run.
 pub fn run(args: &ReliabilityArgs) -> anyhow::Result<()> {
-    let exe = std::env::current_exe().context("cannot find this program's own binary")?;
+    let exe = match &args.binary {
+        Some(b) => b
+            .canonicalize()
+            .with_context(|| format!("no such binary: {}", b.display()))?,
+        None => std::env::current_exe().context("cannot find this program's own binary")?,
+    };
     let root = std::env::temp_dir().join(format!("seampilot-reliability-{}", std::process::id()));
     std::fs::create_dir_all(&root)
         .with_context(|| format!("cannot make the campaign's folder: {}", root.display()))?;
@@ -418,23 +428,21 @@ pub fn run(args: &ReliabilityArgs) -> anyhow::Result<()> {
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&results)?)?;
     } else {
-        outln!("| case | outcome | exit | s | message |")?;
-        outln!("|---|---|---|---|---|")?;
+        outln!("| case | outcome | as it must | exit | s | message |")?;
+        outln!("|---|---|---|---|---|---|")?;
         for r in &results {
             outln!(
-                "| {} | {} | {} | {:.2} | {} |",
+                "| {} | {} | {} | {} | {:.2} | {} |",
                 r.case,
                 r.outcome.label(),
+                if r.pass { "yes" } else { "**no**" },
                 r.code.map_or_else(|| "—".to_owned(), |c| c.to_string()),
                 r.seconds,
                 r.message.replace('|', "\\|")
             )?;
         }
     }
-    let bad: Vec<&CaseResult> = results
-        .iter()
-        .filter(|r| !matches!(r.outcome, Outcome::Ok | Outcome::ClearError))
-        .collect();
+    let bad: Vec<&CaseResult> = results.iter().filter(|r| !r.pass).collect();
     anyhow::ensure!(
         bad.is_empty(),
         "{} of {} cases ended badly: {}",
@@ -511,14 +519,23 @@ fn run_case(exe: &Path, dir: &Path, c: &Case) -> anyhow::Result<CaseResult> {
     Ok(CaseResult {
         case: c.name.to_owned(),
         outcome,
+        pass: passes(outcome, c.ok_code),
         code,
         seconds,
         message: first_message(&stderr),
     })
 }
 
+/// Whether `outcome` is what a case expecting `ok_code` must end in.
+fn passes(outcome: Outcome, ok_code: Option<i32>) -> bool {
+    match ok_code {
+        None => outcome == Outcome::ClearError,
+        Some(_) => outcome == Outcome::Ok,
+    }
+}
+
 /// The outcome from how the process ended.
-fn judge(hung: bool, code: Option<i32>, ok_code: i32, stderr: &str, lost: bool) -> Outcome {
+fn judge(hung: bool, code: Option<i32>, ok_code: Option<i32>, stderr: &str, lost: bool) -> Outcome {
     if hung {
         return Outcome::Hang;
     }
@@ -528,7 +545,9 @@ fn judge(hung: bool, code: Option<i32>, ok_code: i32, stderr: &str, lost: bool) 
     match code {
         None => Outcome::Abort,
         Some(101) => Outcome::Panic,
-        Some(c) if c == ok_code => Outcome::Ok,
+        Some(c) if Some(c) == ok_code => Outcome::Ok,
+        Some(0) if ok_code.is_none() => Outcome::Accepted,
+        Some(0) => Outcome::WrongExit,
         Some(_) => {
             let clear = stderr.contains("seampilot: ")
                 && ["panicked", "$__serde", "None", "Some(", "overflowed"]
@@ -656,13 +675,14 @@ fn slow_line(exe: &Path, root: &Path) -> anyhow::Result<CaseResult> {
     drop(device_out);
     let stderr = lines.join("\n");
     let code = status.and_then(|s| s.code());
-    let mut outcome = judge(status.is_none(), code, 0, &stderr, false);
+    let mut outcome = judge(status.is_none(), code, Some(0), &stderr, false);
     if outcome == Outcome::Ok && longest_quiet > Duration::from_secs(10) {
         outcome = Outcome::Hang;
     }
     Ok(CaseResult {
         case: name.to_owned(),
         outcome,
+        pass: passes(outcome, Some(0)),
         code,
         seconds: t0.elapsed().as_secs_f64(),
         message: format!(
@@ -684,26 +704,31 @@ mod tests {
 
     #[test]
     fn outcomes_are_judged_from_how_the_process_ended() {
-        assert_eq!(judge(true, None, 0, "", false), Outcome::Hang);
-        assert_eq!(judge(false, None, 0, "", false), Outcome::Abort);
-        assert_eq!(judge(false, Some(101), 0, "", false), Outcome::Panic);
-        assert_eq!(judge(false, Some(0), 0, "", true), Outcome::DataLost);
+        let refuse = None;
+        assert_eq!(judge(true, None, refuse, "", false), Outcome::Hang);
+        assert_eq!(judge(false, None, refuse, "", false), Outcome::Abort);
+        assert_eq!(judge(false, Some(101), refuse, "", false), Outcome::Panic);
+        assert_eq!(judge(false, Some(0), Some(0), "", true), Outcome::DataLost);
+        assert_eq!(judge(false, Some(0), refuse, "", false), Outcome::Accepted);
         assert_eq!(
-            judge(false, Some(3), 3, "seampilot: replay: fail", false),
-            Outcome::Ok
+            judge(false, Some(0), Some(3), "", false),
+            Outcome::WrongExit
         );
-        assert_eq!(
-            judge(false, Some(1), 0, "seampilot: invalid scenario: x", false),
-            Outcome::ClearError
+        let fail = "seampilot: replay: fail";
+        assert_eq!(judge(false, Some(3), Some(3), fail, false), Outcome::Ok);
+        let e = judge(
+            false,
+            Some(1),
+            refuse,
+            "seampilot: invalid scenario: x",
+            false,
         );
+        assert_eq!(e, Outcome::ClearError);
+        assert!(passes(e, refuse));
+        assert!(!passes(e, Some(0)), "a clear error where a result was due");
+        let serde = "seampilot: key `a.$__serde_spanned_private_value`";
         assert_eq!(
-            judge(
-                false,
-                Some(1),
-                0,
-                "seampilot: key `a.$__serde_spanned_private_value`",
-                false
-            ),
+            judge(false, Some(1), refuse, serde, false),
             Outcome::UnclearError
         );
     }
