@@ -5,6 +5,8 @@
 //! of the simulator is bounded by them, and nonsense that would otherwise be
 //! simulated silently is refused with the number that is wrong.
 
+use std::collections::HashMap;
+
 use nalgebra::Vector3;
 
 use super::workpiece::Workpiece;
@@ -94,49 +96,62 @@ pub fn check_placement(
             });
         }
     }
-    let boxes: Vec<_> = polylines.iter().map(|p| bounding_box(p)).collect();
-    for i in 0..polylines.len() {
-        for j in 0..i {
-            if !boxes_touch(&boxes[i], &boxes[j], MIN_SEAM_SEPARATION_MM) {
-                continue;
-            }
-            let d = closest(&polylines[i], &polylines[j]);
-            if d < MIN_SEAM_SEPARATION_MM {
-                return Err(Misplaced {
-                    index: i,
-                    message: format!(
-                        "overlaps workpiece {}: their seams come within {d:.1} mm of each other, at least {MIN_SEAM_SEPARATION_MM:.0} mm needed",
-                        j + 1
-                    ),
-                });
-            }
-        }
+    if let Some((i, j, d)) = first_too_close(&polylines, MIN_SEAM_SEPARATION_MM) {
+        return Err(Misplaced {
+            index: i,
+            message: format!(
+                "overlaps workpiece {}: their seams come within {d:.1} mm of each other, at least {MIN_SEAM_SEPARATION_MM:.0} mm needed",
+                j + 1
+            ),
+        });
     }
     Ok(())
 }
 
-type Aabb = (Vector3<f64>, Vector3<f64>);
-
-fn bounding_box(pts: &[Vector3<f64>]) -> Aabb {
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in pts {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
+/// The first polyline (by index `i`) that comes within `limit` of an earlier
+/// one `j`, with the smallest distance `d` (mm): `(i, j, d)`. Their samples
+/// are 2 mm apart, so `d` is within 1 mm of the true distance. Every point
+/// goes into one grid of `limit`-sized cells and is compared only with the
+/// points of the 27 cells around it: linear in the points, however the seams
+/// interleave.
+fn first_too_close(polylines: &[Vec<Vector3<f64>>], limit: f64) -> Option<(usize, usize, f64)> {
+    #[allow(clippy::cast_possible_truncation)] // coordinates are bounded (MAX_SIZE_MM)
+    let cell =
+        |p: &Vector3<f64>| -> [i64; 3] { std::array::from_fn(|k| (p[k] / limit).floor() as i64) };
+    let mut grid: HashMap<[i64; 3], Vec<(usize, usize)>> = HashMap::new();
+    for (w, pts) in polylines.iter().enumerate() {
+        for (k, p) in pts.iter().enumerate() {
+            grid.entry(cell(p)).or_default().push((w, k));
+        }
     }
-    (lo, hi)
-}
-
-fn boxes_touch(a: &Aabb, b: &Aabb, margin: f64) -> bool {
-    (0..3).all(|k| a.0[k] - margin <= b.1[k] && b.0[k] - margin <= a.1[k])
-}
-
-/// The smallest distance between the points of two polylines (mm); their
-/// samples are 2 mm apart, so this is within 1 mm of the true distance.
-fn closest(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
-    a.iter()
-        .flat_map(|p| b.iter().map(move |q| (p - q).norm()))
-        .fold(f64::INFINITY, f64::min)
+    for (i, pts) in polylines.iter().enumerate() {
+        let mut worst: Option<(usize, f64)> = None;
+        for p in pts {
+            let c = cell(p);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let Some(v) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) else {
+                            continue;
+                        };
+                        for &(j, k) in v {
+                            if j >= i {
+                                continue;
+                            }
+                            let d = (p - polylines[j][k]).norm();
+                            if d < limit && worst.is_none_or(|(_, w)| d < w) {
+                                worst = Some((j, d));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        if let Some((j, d)) = worst {
+            return Some((i, j, d));
+        }
+    }
+    None
 }
 
 #[cfg(test)]
