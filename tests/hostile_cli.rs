@@ -398,6 +398,16 @@ fn nonsense_cells_are_refused_with_the_key_and_line() {
             "line 6",
         ),
         (
+            scenario("[sensor]\nrate_hz = 1e9", LINE),
+            "sensor.rate_hz",
+            "line 6",
+        ),
+        (
+            scenario("[robot]\nsettle_s = 1e6", LINE),
+            "1e6 is larger than a welding cell allows",
+            "line 6",
+        ),
+        (
             scenario("", LINE).replace(
                 "assumed = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0]",
                 "assumed = \"trans(1e308*10, 0, 250)\"",

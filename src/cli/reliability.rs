@@ -318,6 +318,14 @@ fn cases() -> Vec<Case> {
             ),
         ),
         sense_case(
+            "sensor rate_hz = 1e9 (a stream nobody reads)",
+            scenario("[sensor]\nrate_hz = 1e9", LINE),
+        ),
+        sense_case(
+            "robot settle_s = 1e6 (a real-time run that never ends)",
+            scenario("[robot]\nsettle_s = 1e6", LINE),
+        ),
+        sense_case(
             "max_speed_mm_s = 0",
             scenario("[safety]\nmax_speed_mm_s = 0.0", LINE),
         ),

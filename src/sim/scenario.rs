@@ -620,6 +620,21 @@ impl Ctx<'_> {
         }
     }
 
+    /// A number (already checked) no larger than the cell allows.
+    fn at_most(&self, v: f64, key: &str, max: f64) -> Result<f64, ScenarioError> {
+        if v > max {
+            return Err(self.err(
+                None,
+                key,
+                format!(
+                    "{} is larger than a welding cell allows (at most {max})",
+                    short_number(v)
+                ),
+            ));
+        }
+        Ok(v)
+    }
+
     /// A positive number no larger than the cell allows.
     fn bounded(
         &self,
@@ -787,15 +802,25 @@ impl Ctx<'_> {
         let robot = RobotSetup {
             model,
             start_joints: r.start_joints,
-            accel_mm_s2: self.positive(r.accel_mm_s2, None, "robot.accel_mm_s2")?,
-            rot_speed_deg_s: self.positive(r.rot_speed_deg_s, None, "robot.rot_speed_deg_s")?,
-            rot_accel_deg_s2: self.positive(r.rot_accel_deg_s2, None, "robot.rot_accel_deg_s2")?,
-            joint_accel_deg_s2: self.positive(
+            accel_mm_s2: self.bounded(r.accel_mm_s2, None, "robot.accel_mm_s2", 1e6)?,
+            rot_speed_deg_s: self.bounded(r.rot_speed_deg_s, None, "robot.rot_speed_deg_s", 1e5)?,
+            rot_accel_deg_s2: self.bounded(
+                r.rot_accel_deg_s2,
+                None,
+                "robot.rot_accel_deg_s2",
+                1e7,
+            )?,
+            joint_accel_deg_s2: self.bounded(
                 r.joint_accel_deg_s2,
                 None,
                 "robot.joint_accel_deg_s2",
+                1e7,
             )?,
-            settle_s: self.non_negative(r.settle_s, None, "robot.settle_s")?,
+            settle_s: self.at_most(
+                self.non_negative(r.settle_s, None, "robot.settle_s")?,
+                "robot.settle_s",
+                10.0,
+            )?,
         };
 
         let s = &spec.sensor;
@@ -809,15 +834,20 @@ impl Ctx<'_> {
         let sensor = SensorSetup {
             info: SensorInfo {
                 alpha_deg: s.alpha_deg,
-                rate_hz: self.positive(s.rate_hz, None, "sensor.rate_hz")?,
-                fov_y_mm: self.positive(s.fov_y_mm, None, "sensor.fov_y_mm")?,
-                fov_z_mm: self.positive(s.fov_z_mm, None, "sensor.fov_z_mm")?,
+                rate_hz: self.bounded(s.rate_hz, None, "sensor.rate_hz", 10_000.0)?,
+                fov_y_mm: self.bounded(s.fov_y_mm, None, "sensor.fov_y_mm", 1000.0)?,
+                fov_z_mm: self.bounded(s.fov_z_mm, None, "sensor.fov_z_mm", 1000.0)?,
             },
-            standoff_mm: self.non_negative(s.standoff_mm, None, "sensor.standoff_mm")?,
-            max_incidence_deg: self.positive(
+            standoff_mm: self.at_most(
+                self.non_negative(s.standoff_mm, None, "sensor.standoff_mm")?,
+                "sensor.standoff_mm",
+                2000.0,
+            )?,
+            max_incidence_deg: self.bounded(
                 s.max_incidence_deg,
                 None,
                 "sensor.max_incidence_deg",
+                90.0,
             )?,
         };
         let sensor_tool = ToolTruth {
@@ -836,35 +866,47 @@ impl Ctx<'_> {
         };
         let l = &spec.laser;
         let laser = LaserSetup {
-            max_power_w: self.positive(l.max_power_w, None, "laser.max_power_w")?,
-            wavelength_nm: self.positive(l.wavelength_nm, None, "laser.wavelength_nm")?,
-            focus_diameter_um: self.positive(
+            max_power_w: self.bounded(l.max_power_w, None, "laser.max_power_w", 100_000.0)?,
+            wavelength_nm: self.bounded(l.wavelength_nm, None, "laser.wavelength_nm", 100_000.0)?,
+            focus_diameter_um: self.bounded(
                 l.focus_diameter_um,
                 None,
                 "laser.focus_diameter_um",
+                100_000.0,
             )?,
             m2: if l.m2 >= 1.0 {
                 l.m2
             } else {
                 return Err(self.err(None, "laser.m2", format!("M² is at least 1, got {}", l.m2)));
             },
-            max_pulse_s: self.positive(l.max_pulse_s, None, "laser.max_pulse_s")?,
-            standoff_mm: self.non_negative(l.standoff_mm, None, "laser.standoff_mm")?,
+            max_pulse_s: self.bounded(l.max_pulse_s, None, "laser.max_pulse_s", 600.0)?,
+            standoff_mm: self.at_most(
+                self.non_negative(l.standoff_mm, None, "laser.standoff_mm")?,
+                "laser.standoff_mm",
+                2000.0,
+            )?,
         };
         let analyzer = match &spec.beam_analyzer {
             Some(a) => Some(AnalyzerSetup {
                 frame: self.frame(&a.frame, "beam_analyzer.frame")?,
-                rated_power_w: self.positive(
+                rated_power_w: self.bounded(
                     a.rated_power_w,
                     None,
                     "beam_analyzer.rated_power_w",
+                    100_000.0,
                 )?,
-                half_aperture_mm: self.positive(
+                half_aperture_mm: self.bounded(
                     a.half_aperture_mm,
                     None,
                     "beam_analyzer.half_aperture_mm",
+                    1000.0,
                 )?,
-                frame_time_s: self.positive(a.frame_time_s, None, "beam_analyzer.frame_time_s")?,
+                frame_time_s: self.bounded(
+                    a.frame_time_s,
+                    None,
+                    "beam_analyzer.frame_time_s",
+                    10.0,
+                )?,
             }),
             None => None,
         };
