@@ -89,7 +89,8 @@ fn teach_then_replay_with_json_out() {
         "0,0.2,0",
         "--json",
     ]);
-    assert!(ok);
+    // A failing verdict fails the process (exit 3, README), the report still printed.
+    assert!(!ok);
     assert_eq!(bad["pass"], false, "{bad}");
     let (ok, laser, err) = seampilot(&[
         "replay",
