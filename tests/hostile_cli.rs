@@ -503,11 +503,7 @@ fn an_unreachable_start_names_its_target_once() {
 #[test]
 fn the_reliability_campaign_has_no_bad_outcome() {
     let d = tempfile::tempdir().expect("tempdir");
-    let o = run_in(
-        d.path(),
-        &["reliability", "--json"],
-        Duration::from_secs(120),
-    );
+    let o = run_in(d.path(), &["reliability", "--json"], Duration::from_mins(2));
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     let cases = v.as_array().expect("cases");

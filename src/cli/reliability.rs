@@ -658,7 +658,7 @@ fn slow_line(exe: &Path, root: &Path) -> anyhow::Result<CaseResult> {
             let _ = tx.send((Instant::now(), line));
         }
     });
-    let limit = Duration::from_secs(600);
+    let limit = Duration::from_mins(10);
     let mut last_line = t0;
     let mut longest_quiet = Duration::ZERO;
     let mut lines = Vec::new();

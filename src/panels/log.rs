@@ -77,10 +77,13 @@ impl LogPanel {
         let log = &cx.live.log;
         if let Some(path) = cx.dialogs.take(SAVE_DIALOG) {
             let text: String = log.iter().map(|e| format_line(e) + "\n").collect();
+            // The save dialog asked before replacing a file: force; written
+            // atomically, never to a device node or over a folder.
             *saved = Some(
-                std::fs::write(&path, text)
+                crate::files::output::OutputTarget::new(&path, true)
+                    .write(text.as_bytes())
                     .map(|()| format!("Saved {} lines to {}", log.len(), path.display()))
-                    .map_err(|e| format!("writing the log failed: {e}: {}", path.display())),
+                    .map_err(|e| format!("saving the log: {e}")),
             );
             let (level, m) = match saved.as_ref() {
                 Some(Ok(m)) => (Level::Info, m.clone()),
