@@ -57,7 +57,7 @@ fn not_enabled_reason(estop: bool, fault: Option<&str>) -> String {
         }
         (true, None) => "the emergency stop is pressed".to_owned(),
         (false, Some(f)) => format!("the controller reports a fault: {f}"),
-        (false, None) => "the controller is not enabled (arm power off)".to_owned(),
+        (false, None) => "arm power is off or the enabling device released".to_owned(),
     }
 }
 
@@ -124,7 +124,7 @@ pub enum SafetyError {
     #[error("the target or speed is not a finite number")]
     NonFinite,
     /// The controller may not move now.
-    #[error("the robot may not move: {}", not_enabled_reason(*.estop, .fault.as_deref()))]
+    #[error("the robot is not enabled: {}", not_enabled_reason(*.estop, .fault.as_deref()))]
     NotEnabled {
         /// E-stop pressed.
         estop: bool,
@@ -418,7 +418,7 @@ mod tests {
             fault: None,
         }
         .to_string();
-        assert_eq!(m, "the robot may not move: the emergency stop is pressed");
+        assert_eq!(m, "the robot is not enabled: the emergency stop is pressed");
         let m = SafetyError::NotEnabled {
             estop: false,
             fault: Some("overtemperature J3".into()),
