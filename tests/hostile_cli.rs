@@ -355,6 +355,35 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
     );
 }
 
+#[test]
+fn counts_that_would_run_for_days_are_refused() {
+    let d = tempfile::tempdir().expect("tempdir");
+    let o = run(
+        d.path(),
+        &[
+            "calibrate-tcp",
+            "--scenario",
+            "paper",
+            "--samples",
+            "1000000000",
+        ],
+    );
+    clear_error(&o, "samples_per_pose = 1000000000: expected 1 … 200");
+    let o = run(
+        d.path(),
+        &[
+            "calibrate-tcp",
+            "--scenario",
+            "paper",
+            "--method",
+            "paper",
+            "--max-iterations",
+            "1000000",
+        ],
+    );
+    clear_error(&o, "at most 100");
+}
+
 // 5. Silently accepted nonsense ---------------------------------------------
 
 #[test]

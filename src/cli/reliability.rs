@@ -340,6 +340,17 @@ fn cases() -> Vec<Case> {
             "a string where a workpiece length goes",
             scenario("", &LINE.replace("length = 100.0", "length = \"long\"")),
         ),
+        case(
+            "calibrate-tcp --samples 1000000000",
+            &[],
+            &[
+                "calibrate-tcp",
+                "--scenario",
+                "paper",
+                "--samples",
+                "1000000000",
+            ],
+        ),
         case("loc 'trans(1e999)'", &[], &["loc", "trans(1e999)"]),
         case(
             "loc with 7500 nested parentheses",

@@ -164,6 +164,13 @@ impl FocusParams {
         if !(self.speed_mm_s > 0.0) || self.max_iterations == 0 {
             return bad("speed_mm_s must be positive and max_iterations ≥ 1".into());
         }
+        // Bounds of a real calibration, so a typo cannot run for days.
+        if self.scan.planes > 1000 || self.scan.coarse_planes > 1000 || self.max_iterations > 100 {
+            return bad(
+                "scan.planes and scan.coarse_planes are at most 1000, max_iterations at most 100"
+                    .into(),
+            );
+        }
         if !(self.wavelength_nm > 0.0) {
             return bad(format!("wavelength_nm = {}", self.wavelength_nm));
         }

@@ -213,6 +213,21 @@ impl TcpParams {
         if self.max_iterations == 0 {
             return bad("max_iterations must be at least 1".into());
         }
+        // Bounds of a real calibration, so a typo cannot run for days.
+        if self.max_iterations > 100 {
+            return bad(format!(
+                "max_iterations = {}: at most 100",
+                self.max_iterations
+            ));
+        }
+        for (name, n) in [
+            ("samples_per_pose", self.samples()),
+            ("verify_samples", self.verify_samples),
+        ] {
+            if n > 200 {
+                return bad(format!("{name} = {n}: expected 1 … 200"));
+            }
+        }
         Ok(())
     }
 

@@ -270,6 +270,13 @@ pub fn replay(
     if !(p.speed_mm_s > 0.0) {
         return Err(ProcedureError::Invalid("the speed must be positive".into()));
     }
+    // As teaching's bound: more readings per stop only takes longer.
+    if p.samples == 0 || p.samples > 200 {
+        return Err(ProcedureError::Invalid(format!(
+            "samples = {}: expected 1 … 200",
+            p.samples
+        )));
+    }
     let t0 = cell.now_s();
     let arcs: Vec<f64> = if p.arcs_mm.len() == p.locations.len() {
         p.arcs_mm.clone()
