@@ -160,6 +160,24 @@ fn out_over_an_input_is_refused_and_the_input_kept() {
         ],
     );
     clear_error(&o, "controller file");
+    // The scenario file is an input too; a shipped scenario's name is not a file.
+    std::fs::write(d.path().join("cell.toml"), scenario("", LINE)).expect("write");
+    let o = run(
+        d.path(),
+        &[
+            "calibrate-tcp",
+            "--scenario",
+            "cell.toml",
+            "--out",
+            "cell.toml",
+            "--force",
+        ],
+    );
+    clear_error(&o, "scenario file");
+    assert_eq!(
+        std::fs::read_to_string(d.path().join("cell.toml")).expect("read"),
+        scenario("", LINE)
+    );
     assert_eq!(
         std::fs::read_to_string(d.path().join("cal.tool.json")).expect("read"),
         TOOL

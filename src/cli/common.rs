@@ -95,7 +95,8 @@ impl CellArgs {
         inputs: &[(&str, &Path)],
     ) -> anyhow::Result<OutputTarget> {
         let mut t = OutputTarget::new(out, force);
-        if let Some(s) = &self.scenario {
+        // A shipped scenario's name (`paper`) is no file.
+        if let Some(s) = self.scenario.as_deref().filter(|s| Path::new(s).exists()) {
             t = t.input("scenario file", Path::new(s));
         }
         for (role, p) in inputs {
