@@ -341,6 +341,49 @@ fn huge_lengths_and_files_are_refused_before_any_work() {
         "not a regular file",
     );
     assert!(e.contains("robot.model"), "{e}");
+    clear_error(
+        &run(
+            d.path(),
+            &["loc", "joints(0,-90,90,0,0,0)", "--robot", "/dev/zero"],
+        ),
+        "not a regular file",
+    );
+    // Every other input too: tools, paths, journals, parameters, controller files.
+    for args in [
+        &["teach", "--scenario", "sine", "--sensor-tool", "/dev/zero"][..],
+        &[
+            "replay",
+            "--scenario",
+            "sine",
+            "--sensor-tool",
+            "true",
+            "--path",
+            "/dev/zero",
+        ][..],
+        &["recover", "--journal", "/dev/zero"][..],
+        &[
+            "calibrate-tcp",
+            "--scenario",
+            "paper",
+            "--params",
+            "/dev/zero",
+        ][..],
+        &["export", "--format", "krl", "/dev/zero"][..],
+        &[
+            "import",
+            "--format",
+            "rapid",
+            "/dev/zero",
+            "-o",
+            "t.tool.json",
+        ][..],
+    ] {
+        let e = stderr(&run(d.path(), args));
+        assert!(
+            e.contains("larger than 4096 KiB") || e.contains("not a regular file"),
+            "{args:?}: {e}"
+        );
+    }
     // 5 MB of workpieces: refused by its size, not parsed for minutes.
     let many = LINE.repeat(5_000_000 / LINE.len());
     clear_error(&sense(d.path(), &scenario("", &many)), "too large");

@@ -26,6 +26,7 @@ use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport, calibrate_tcp};
 use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::backend::{Cell, ToolKind};
 use crate::cli::common::{Answer, Session};
+use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::output::OutputTarget;
 use crate::files::tool::{CalibrationRecord, ToolFile};
 use crate::geometry::Location;
@@ -197,7 +198,7 @@ impl CalibrateTcpArgs {
     fn params(&self) -> anyhow::Result<TcpParams> {
         let mut p = match &self.params {
             Some(path) => {
-                let text = std::fs::read_to_string(path)
+                let text = read_text_limited(path, MAX_INPUT_BYTES)
                     .with_context(|| format!("cannot read {}", path.display()))?;
                 serde_json::from_str(&text)
                     .with_context(|| format!("invalid TcpParams: {}", path.display()))?
@@ -617,7 +618,7 @@ pub struct CalibrateFocusArgs {
 pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
     let mut p = match &a.params {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
+            let text = read_text_limited(path, MAX_INPUT_BYTES)
                 .with_context(|| format!("cannot read {}", path.display()))?;
             serde_json::from_str(&text)
                 .with_context(|| format!("invalid FocusParams: {}", path.display()))?

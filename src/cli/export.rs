@@ -10,6 +10,7 @@ use clap::Args;
 use crate::backend::cell::ToolKind;
 use crate::files::export::{ExportOptions, Format, ToolLoad, export_path_with, export_tool_with};
 use crate::files::import::{choose, import_tools};
+use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::output::OutputTarget;
 use crate::files::path::{PATH_SCHEMA, PathFile};
 use crate::files::tool::{TOOL_SCHEMA, ToolFile};
@@ -147,12 +148,13 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     if let Some(t) = &target {
         t.check()?;
     }
-    let text =
-        std::fs::read_to_string(&args.input).with_context(|| format!("reading failed: {shown}"))?;
+    let text = read_text_limited(&args.input, MAX_INPUT_BYTES)
+        .with_context(|| format!("reading failed: {shown}"))?;
     let schema = schema_of(&text, &shown)?;
     let opts = options(args)?;
     let (what, out) = if schema == TOOL_SCHEMA {
-        let tool = ToolFile::load(&args.input)?;
+        // The text already read: a FIFO or a device would not give it twice.
+        let tool = ToolFile::parse(&text, &shown)?;
         let out = export_tool_with(&tool, args.format, &opts)
             .with_context(|| format!("cannot export {shown}"))?;
         (format!("tool \"{}\"", tool.name), out)
@@ -190,8 +192,8 @@ pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
     let shown = args.file.display().to_string();
     let target = OutputTarget::new(&args.output, args.force).input("controller file", &args.file);
     target.check()?;
-    let text =
-        std::fs::read_to_string(&args.file).with_context(|| format!("reading failed: {shown}"))?;
+    let text = read_text_limited(&args.file, MAX_INPUT_BYTES)
+        .with_context(|| format!("reading failed: {shown}"))?;
     let file_name = args
         .file
         .file_name()

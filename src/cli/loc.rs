@@ -42,7 +42,13 @@ pub struct IkArgs {
 
 fn model(path: Option<&PathBuf>) -> anyhow::Result<RobotModel> {
     match path {
-        Some(p) => Ok(RobotModel::from_file(p)?),
+        Some(p) => {
+            // Before the model's own reader opens it: `/dev/zero` has no end.
+            use crate::files::input::{MAX_INPUT_BYTES, check_input_file};
+            check_input_file(p, MAX_INPUT_BYTES)
+                .map_err(|e| anyhow!("cannot read robot model: {e}: {}", p.display()))?;
+            Ok(RobotModel::from_file(p)?)
+        }
         None => Ok(RobotModel::rx90()),
     }
 }

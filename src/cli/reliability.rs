@@ -341,6 +341,28 @@ fn cases() -> Vec<Case> {
             scenario("", &LINE.replace("length = 100.0", "length = \"long\"")),
         ),
         case(
+            "teach --sensor-tool /dev/zero",
+            &[],
+            &["teach", "--scenario", "sine", "--sensor-tool", "/dev/zero"],
+        ),
+        case(
+            "recover --journal /dev/zero",
+            &[],
+            &["recover", "--journal", "/dev/zero"],
+        ),
+        case(
+            "import /dev/zero",
+            &[],
+            &[
+                "import",
+                "--format",
+                "rapid",
+                "/dev/zero",
+                "-o",
+                "t.tool.json",
+            ],
+        ),
+        case(
             "calibrate-tcp --samples 1000000000",
             &[],
             &[

@@ -26,6 +26,7 @@ use crate::backend::teach::{
     TeachReport, build_path, journal, teach,
 };
 use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
+use crate::files::input::{MAX_INPUT_BYTES, check_input_file, read_text_limited};
 use crate::files::output::OutputTarget;
 use crate::files::path::PathFile;
 use crate::files::tool::ToolFile;
@@ -146,7 +147,10 @@ fn tool_from(arg: &str, cell: &Cell, kind: ToolKind) -> anyhow::Result<Location>
             ToolKind::Laser => truth.true_laser_tool(),
         });
     }
-    Ok(ToolFile::load(Path::new(arg))?.location())
+    // A tool file is small; `/dev/zero` would never end.
+    let text = read_text_limited(Path::new(arg), MAX_INPUT_BYTES)
+        .map_err(|e| anyhow!("{flag}: cannot read the tool file: {e}: {arg}"))?;
+    Ok(ToolFile::parse(&text, arg)?.location())
 }
 
 /// Arguments of `seampilot teach`.
@@ -719,6 +723,9 @@ pub struct RecoverArgs {
     pub json: bool,
 }
 
+/// The largest journal `recover` reads (bytes): 256 MiB, a million locations.
+const MAX_JOURNAL_BYTES: u64 = 256 << 20;
+
 /// Run `seampilot recover`.
 pub fn run_recover(args: &RecoverArgs) -> anyhow::Result<()> {
     let target = args
@@ -728,6 +735,10 @@ pub fn run_recover(args: &RecoverArgs) -> anyhow::Result<()> {
     if let Some(t) = &target {
         t.check()?;
     }
+    // A journal grows with the seam, a few hundred bytes per location; a
+    // device node or a FIFO is no journal.
+    check_input_file(&args.journal, MAX_JOURNAL_BYTES)
+        .map_err(|e| anyhow!("cannot read the journal: {e}: {}", args.journal.display()))?;
     let rec = journal::recover(&args.journal)?;
     for w in &rec.warnings {
         eprintln!("seampilot: warning: {w}");

@@ -117,11 +117,12 @@ pub(crate) fn read_json<T: serde::de::DeserializeOwned>(
     max_version: u32,
 ) -> Result<T, FileError> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| FileError::Io {
-        action: "reading",
-        path: shown.clone(),
-        source,
-    })?;
+    let text =
+        input::read_text_limited(path, input::MAX_INPUT_BYTES).map_err(|source| FileError::Io {
+            action: "reading",
+            path: shown.clone(),
+            source,
+        })?;
     parse_json(&text, &shown, what, schema, max_version)
 }
 
