@@ -26,6 +26,8 @@ use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport, calibrate_tcp};
 use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::backend::{Cell, ToolKind};
 use crate::cli::common::{Answer, Session};
+use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
+use crate::files::output::OutputTarget;
 use crate::files::tool::{CalibrationRecord, ToolFile};
 use crate::geometry::Location;
 use crate::sim::{Scenario, SimCell, TimeMode};
@@ -115,19 +117,24 @@ pub fn run_error_table(a: &ErrorTableArgs) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        println!("{}", json!({ "rows": rows }));
+        outln!("{}", json!({ "rows": rows }))?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Errors ΔVi (µm), eq. 7, ε = √(Δr² + Δs²) = {:.1} µm ({} model, α = {}°)",
         p.epsilon_um(),
         a.model,
         a.alpha_deg
-    );
-    println!(
+    )?;
+    outln!(
         "{:<14}{:<9}{:>7}{:>11}{:>11}{:>11}",
-        "rotation", "method", "θ", "ΔVx", "ΔVy", "ΔVz"
-    );
+        "rotation",
+        "method",
+        "θ",
+        "ΔVx",
+        "ΔVy",
+        "ΔVz"
+    )?;
     let cell = |v: Option<f64>, applies: bool| match (v, applies) {
         (Some(x), _) => format!("±{x:.1}"),
         (None, true) => "-".to_owned(),
@@ -135,7 +142,7 @@ pub fn run_error_table(a: &ErrorTableArgs) -> anyhow::Result<()> {
     };
     for r in &rows {
         let applies = crate::backend::tcp::error_table::method_applies(r.axis, r.method);
-        println!(
+        outln!(
             "{:<14}{:<9}{:>6.0}°{:>11}{:>11}{:>11}",
             format!("{}A-axis", r.axis.name()),
             r.method.name(),
@@ -143,11 +150,11 @@ pub fn run_error_table(a: &ErrorTableArgs) -> anyhow::Result<()> {
             cell(r.d_vx_um, applies),
             cell(r.d_vy_um, applies),
             cell(r.d_vz_um, applies)
-        );
+        )?;
     }
-    println!(
+    outln!(
         "zA rows follow the geometry: first order (sin θ) in Vx, second order (1 − cos θ) in Vy — Table 1 prints them swapped."
-    );
+    )?;
     Ok(())
 }
 
@@ -183,6 +190,9 @@ pub struct CalibrateTcpArgs {
     /// the start (works with `--port` and no scenario).
     #[arg(long)]
     pub from_here: bool,
+    /// Replace the --out file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -192,7 +202,7 @@ impl CalibrateTcpArgs {
     fn params(&self) -> anyhow::Result<TcpParams> {
         let mut p = match &self.params {
             Some(path) => {
-                let text = std::fs::read_to_string(path)
+                let text = read_text_limited(path, MAX_INPUT_BYTES)
                     .with_context(|| format!("cannot read {}", path.display()))?;
                 serde_json::from_str(&text)
                     .with_context(|| format!("invalid TcpParams: {}", path.display()))?
@@ -238,6 +248,7 @@ pub fn operator_to(
 /// Run `seampilot calibrate-tcp` — through the backend thread, as the GUI does.
 pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
     let p = a.params()?;
+    let target = output_target(a.out.as_deref(), a.force, &a.cell, a.params.as_deref())?;
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
     if a.from_here {
         session.command(vec![Command::SelectTool(ToolKind::Sensor)])?;
@@ -254,7 +265,7 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
-    if let Some(out) = &a.out {
+    if let Some(out) = &target {
         let record = CalibrationRecord {
             method: format!("sensor-tcp/{}", report.method.name()),
             sigma_um: report.predicted_sigma_um,
@@ -265,11 +276,11 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         save_tool(out, ToolKind::Sensor, report.calibrated_tool, record)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?)?;
     } else {
-        print!("{}", tcp_text(&report, &session.mode));
+        out!("{}", tcp_text(&report, &session.mode))?;
         if let Some(out) = &a.out {
-            println!("tool saved: {}", out.display());
+            outln!("tool saved: {}", out.display())?;
         }
     }
     Ok(())
@@ -283,9 +294,23 @@ fn cell_name(mode: &crate::backend::CellMode) -> String {
     }
 }
 
+/// The `--out` target of a calibration, checked before any work: not the
+/// scenario or parameter file, not a device, not an existing file without `--force`.
+fn output_target(
+    out: Option<&std::path::Path>,
+    force: bool,
+    cell: &CellArgs,
+    params: Option<&std::path::Path>,
+) -> anyhow::Result<Option<OutputTarget>> {
+    let Some(out) = out else { return Ok(None) };
+    let inputs: Vec<(&str, &std::path::Path)> =
+        params.map(|p| ("parameter file", p)).into_iter().collect();
+    Ok(Some(cell.output(out, force, &inputs)?))
+}
+
 /// Write a calibrated tool as a tool file with its calibration record.
 fn save_tool(
-    out: &std::path::Path,
+    out: &OutputTarget,
     kind: ToolKind,
     trans: [f64; 6],
     record: CalibrationRecord,
@@ -297,7 +322,8 @@ fn save_tool(
     let mut f = ToolFile::new(name, Some(kind), &Location::from_array(trans));
     f.trans = trans;
     f.calibration = Some(record);
-    f.save(out)?;
+    out.check()?;
+    f.save(out.path())?;
     Ok(())
 }
 
@@ -472,10 +498,10 @@ pub fn tcp_on_sim(mut scenario: Scenario, seed: u64, p: &TcpParams) -> Result<Tc
 /// Print a Monte Carlo summary.
 pub fn print_summary(m: &McSummary, json: bool) -> anyhow::Result<()> {
     if json {
-        println!("{}", serde_json::to_string(m)?);
+        outln!("{}", serde_json::to_string(m)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "Monte Carlo: {} calibration, {} method, {} runs (seeds {}…{}), {} failed",
         m.procedure,
         m.method,
@@ -483,24 +509,29 @@ pub fn print_summary(m: &McSummary, json: bool) -> anyhow::Result<()> {
         m.seed,
         m.seed + m.runs.saturating_sub(1) as u64,
         m.failed
-    );
-    println!(
+    )?;
+    outln!(
         "{:<26}{:>10}{:>10}{:>10}",
-        "(µm, flange axes)", "x", "y", "z"
-    );
+        "(µm, flange axes)",
+        "x",
+        "y",
+        "z"
+    )?;
     for (name, v) in [
         ("empirical σ", m.sigma_um),
         ("predicted σ (rms)", m.predicted_sigma_um),
         ("mean error", m.mean_error_um),
     ] {
-        println!("{name:<26}{:>10.1}{:>10.1}{:>10.1}", v[0], v[1], v[2]);
+        outln!("{name:<26}{:>10.1}{:>10.1}{:>10.1}", v[0], v[1], v[2])?;
     }
-    println!(
+    outln!(
         "per run: {:.1} moves, {:.2} s robot time, {:.2} iterations",
-        m.mean_moves, m.mean_robot_time_s, m.mean_iterations
-    );
+        m.mean_moves,
+        m.mean_robot_time_s,
+        m.mean_iterations
+    )?;
     for f in &m.failures {
-        println!("  {f}");
+        outln!("  {f}")?;
     }
     Ok(())
 }
@@ -586,6 +617,9 @@ pub struct CalibrateFocusArgs {
     /// `--skip-sensor`).
     #[arg(long)]
     pub from_here: bool,
+    /// Replace the --out file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -595,7 +629,7 @@ pub struct CalibrateFocusArgs {
 pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
     let mut p = match &a.params {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
+            let text = read_text_limited(path, MAX_INPUT_BYTES)
                 .with_context(|| format!("cannot read {}", path.display()))?;
             serde_json::from_str(&text)
                 .with_context(|| format!("invalid FocusParams: {}", path.display()))?
@@ -611,6 +645,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             "calibrate-focus measures the beam on the analyzer's own line: give --analyzer-port DEVICE with --port"
         );
     }
+    let target = output_target(a.out.as_deref(), a.force, &a.cell, a.params.as_deref())?;
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
     if !(a.skip_sensor || a.from_here) {
         // The sensor first, accepted as an operator would accept it: the
@@ -650,7 +685,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
-    if let Some(out) = &a.out {
+    if let Some(out) = &target {
         let record = CalibrationRecord {
             method: format!("laser-focus/{}", report.method.name()),
             sigma_um: report.predicted_sigma_um,
@@ -661,11 +696,11 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         save_tool(out, ToolKind::Laser, report.calibrated_tool, record)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?)?;
     } else {
-        print!("{}", focus_text(&report, &session.mode, !a.skip_sensor));
+        out!("{}", focus_text(&report, &session.mode, !a.skip_sensor))?;
         if let Some(out) = &a.out {
-            println!("tool saved: {}", out.display());
+            outln!("tool saved: {}", out.display())?;
         }
     }
     Ok(())

@@ -15,6 +15,8 @@ use clap::Args;
 
 use crate::backend::serial::{SerialConfig, open_serial_cell};
 use crate::backend::{Cell, StopSignal};
+use crate::cli::progress::{PROGRESS_EVERY, ProgressLine};
+use crate::files::output::OutputTarget;
 use crate::sim::{Scenario, SimCell, TimeMode};
 
 /// Which cell a subcommand runs on.
@@ -87,6 +89,31 @@ impl CellArgs {
             }
             (None, None) => anyhow::bail!("give --scenario FILE or --port DEVICE"),
         }
+    }
+}
+
+impl CellArgs {
+    /// An output target for a command on this cell, checked at once (before
+    /// any work): the scenario file, when one is given, is one of its inputs.
+    ///
+    /// # Errors
+    /// The output policy's refusal (`files::output`).
+    pub fn output(
+        &self,
+        out: &Path,
+        force: bool,
+        inputs: &[(&str, &Path)],
+    ) -> anyhow::Result<OutputTarget> {
+        let mut t = OutputTarget::new(out, force);
+        // A shipped scenario's name (`paper`) is no file.
+        if let Some(s) = self.scenario.as_deref().filter(|s| Path::new(s).exists()) {
+            t = t.input("scenario file", Path::new(s));
+        }
+        for (role, p) in inputs {
+            t = t.input(role, p);
+        }
+        t.check()?;
+        Ok(t)
     }
 }
 
@@ -207,7 +234,8 @@ impl Session {
                 kind: MotionKind::Joint,
             },
         ])
-        .map_err(|e| anyhow::anyhow!("cannot move to the {what} {target}: {e}"))
+        // The backend's error names the target already ("move to X: ...").
+        .map_err(|e| anyhow::anyhow!("cannot move to the {what}: {e}"))
     }
 
     /// Run a procedure; returns its result and every event it emitted.
@@ -222,15 +250,30 @@ impl Session {
         use crate::backend::thread::{Command, Event};
         self.backend.send(Command::Start(request))?;
         let mut events = Vec::new();
+        let started = std::time::Instant::now();
+        let mut progress = ProgressLine::new(started, PROGRESS_EVERY);
         loop {
+            let now = std::time::Instant::now();
+            if now.duration_since(started) > std::time::Duration::from_hours(1) {
+                anyhow::bail!("the procedure did not finish within an hour");
+            }
+            if self.verbose
+                && let Some(line) = progress.due(now)
+            {
+                eprintln!("{line}");
+            }
             let Some(e) = self
                 .backend
-                .recv_timeout(std::time::Duration::from_hours(1))
+                .recv_timeout(std::time::Duration::from_millis(250))
             else {
-                anyhow::bail!("the procedure did not finish within an hour");
+                if !self.backend.is_alive() {
+                    anyhow::bail!("the backend thread ended without the procedure's result");
+                }
+                continue;
             };
             match e {
                 Event::Procedure(p) => {
+                    progress.event(std::time::Instant::now(), &p);
                     if self.verbose
                         && let crate::backend::ProcedureEvent::Step { index, total, name } = &p
                     {

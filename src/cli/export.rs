@@ -10,6 +10,8 @@ use clap::Args;
 use crate::backend::cell::ToolKind;
 use crate::files::export::{ExportOptions, Format, ToolLoad, export_path_with, export_tool_with};
 use crate::files::import::{choose, import_tools};
+use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
+use crate::files::output::OutputTarget;
 use crate::files::path::{PATH_SCHEMA, PathFile};
 use crate::files::tool::{TOOL_SCHEMA, ToolFile};
 
@@ -36,6 +38,9 @@ pub struct ExportArgs {
     /// Where to write; default: standard output.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// The controller's tool slot (KRL `TOOL_DATA[n]`, FANUC `UTOOL[n]`).
     #[arg(long, default_value_t = 1)]
     pub tool_number: u16,
@@ -72,6 +77,9 @@ pub struct ImportArgs {
     /// The tool file to write.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
     /// Which tool, when the file holds several (`TOOL_DATA[2]`, `tGripper`, ...).
     #[arg(long)]
     pub select: Option<String>,
@@ -133,12 +141,20 @@ fn options(args: &ExportArgs) -> anyhow::Result<ExportOptions> {
 /// controller cannot take, an unwritable output.
 pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     let shown = args.input.display().to_string();
-    let text =
-        std::fs::read_to_string(&args.input).with_context(|| format!("reading failed: {shown}"))?;
+    let target = args
+        .output
+        .as_deref()
+        .map(|o| OutputTarget::new(o, args.force).input("input file", &args.input));
+    if let Some(t) = &target {
+        t.check()?;
+    }
+    let text = read_text_limited(&args.input, MAX_INPUT_BYTES)
+        .with_context(|| format!("reading failed: {shown}"))?;
     let schema = schema_of(&text, &shown)?;
     let opts = options(args)?;
     let (what, out) = if schema == TOOL_SCHEMA {
-        let tool = ToolFile::load(&args.input)?;
+        // The text already read: a FIFO or a device would not give it twice.
+        let tool = ToolFile::parse(&text, &shown)?;
         let out = export_tool_with(&tool, args.format, &opts)
             .with_context(|| format!("cannot export {shown}"))?;
         (format!("tool \"{}\"", tool.name), out)
@@ -152,17 +168,17 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
             "field `schema`: \"{schema}\" is neither \"{TOOL_SCHEMA}\" nor \"{PATH_SCHEMA}\": {shown}"
         );
     };
-    match &args.output {
-        Some(o) => {
-            std::fs::write(o, out).with_context(|| format!("writing failed: {}", o.display()))?;
-            println!(
+    match &target {
+        Some(t) => {
+            t.write(out.as_bytes())?;
+            outln!(
                 "wrote {} ({}) of the {what} to {}",
                 args.format.label(),
                 args.format.name(),
-                o.display()
-            );
+                t.path().display()
+            )?;
         }
-        None => print!("{out}"),
+        None => out!("{out}")?,
     }
     Ok(())
 }
@@ -174,8 +190,10 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
 /// (with its line), an unwritable output.
 pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
     let shown = args.file.display().to_string();
-    let text =
-        std::fs::read_to_string(&args.file).with_context(|| format!("reading failed: {shown}"))?;
+    let target = OutputTarget::new(&args.output, args.force).input("controller file", &args.file);
+    target.check()?;
+    let text = read_text_limited(&args.file, MAX_INPUT_BYTES)
+        .with_context(|| format!("reading failed: {shown}"))?;
     let file_name = args
         .file
         .file_name()
@@ -205,11 +223,12 @@ pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
     if args.kind.is_some() {
         tool.kind = args.kind;
     }
+    target.check()?;
     tool.save(&args.output)?;
-    println!(
+    outln!(
         "imported {label} (line {line}) from {shown}: {} -> {}",
         tool.location(),
         args.output.display()
-    );
+    )?;
     Ok(())
 }

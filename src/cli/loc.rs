@@ -42,7 +42,13 @@ pub struct IkArgs {
 
 fn model(path: Option<&PathBuf>) -> anyhow::Result<RobotModel> {
     match path {
-        Some(p) => Ok(RobotModel::from_file(p)?),
+        Some(p) => {
+            // Before the model's own reader opens it: `/dev/zero` has no end.
+            use crate::files::input::{MAX_INPUT_BYTES, check_input_file};
+            check_input_file(p, MAX_INPUT_BYTES)
+                .map_err(|e| anyhow!("cannot read robot model: {e}: {}", p.display()))?;
+            Ok(RobotModel::from_file(p)?)
+        }
         None => Ok(RobotModel::rx90()),
     }
 }
@@ -60,12 +66,12 @@ pub fn run_loc(args: &LocArgs) -> anyhow::Result<()> {
     let l = evaluate(&args.expr, &m)?;
     let p = l.decompose();
     if args.json {
-        println!(
+        outln!(
             "{}",
             json!({"x": p.x, "y": p.y, "z": p.z, "yaw": p.yaw, "pitch": p.pitch, "roll": p.roll})
-        );
+        )?;
     } else {
-        println!("{p}");
+        outln!("{p}")?;
     }
     Ok(())
 }
@@ -89,11 +95,11 @@ pub fn run_ik(args: &IkArgs) -> anyhow::Result<()> {
     // The nearest first; the others in the order IK found them.
     all.sort_by_key(|q| q.iter().zip(&first).any(|(a, b)| (a - b).abs() > 1e-12));
     if args.json {
-        println!("{}", json!({ "solutions": all }));
+        outln!("{}", json!({ "solutions": all }))?;
     } else {
-        println!("{} solution(s) for flange at {l}:", all.len());
+        outln!("{} solution(s) for flange at {l}:", all.len())?;
         for q in &all {
-            println!("  {}", format_joints(q));
+            outln!("  {}", format_joints(q))?;
         }
     }
     Ok(())

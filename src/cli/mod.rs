@@ -1,18 +1,39 @@
 //! The command line: `seampilot` alone opens the GUI on the built-in
 //! simulator; each subcommand runs one job headless and prints a report
-//! (`--json` for machines). Errors go to stderr and give a non-zero exit status.
+//! (`--json` for machines). Errors go to stderr and give a non-zero exit status
+//! (the codes: [`exit`], and the README).
+
+/// `println!` that returns the error (as [`StdoutError`]) instead of panicking
+/// when standard output is a closed pipe or a full device: use it with `?`.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::StdoutError)
+    }};
+}
+
+/// `print!` that returns the error instead of panicking (see `outln!`).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::StdoutError)
+    }};
+}
 
 pub mod calibrate;
 pub mod common;
 mod export;
 mod loc;
 mod monte_carlo;
+pub mod progress;
+mod reliability;
 mod screenshots;
 mod sense;
 mod sim_device;
 mod sweep;
 mod teach;
 
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -60,6 +81,9 @@ pub enum Command {
     /// Run a procedure at a grid of placements of its part: successes,
     /// refusals up front, failures part way (noise off).
     WorkspaceSweep(sweep::SweepArgs),
+    /// Run this binary against hostile input and conditions and judge every
+    /// case (`docs/reliability.md`).
+    Reliability(reliability::ReliabilityArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -70,14 +94,77 @@ pub fn main_with(gui: impl FnOnce() -> anyhow::Result<()>) -> ExitCode {
     let result = match cli.command {
         None => gui(),
         Some(cmd) => run(cmd),
-    };
+    }
+    // What is still buffered for a pipe or a file must reach it, or say why not.
+    .and_then(|()| Ok(std::io::stdout().flush().map_err(StdoutError)?));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("seampilot: {e:#}");
-            ExitCode::FAILURE
+            // A failed `eprintln!` would panic: stderr's errors are ignored.
+            let _ = writeln!(std::io::stderr(), "seampilot: {}", message_of(&e));
+            ExitCode::from(exit_code_of(&e))
         }
     }
+}
+
+/// Writing to standard output failed (a closed pipe, a full device).
+#[derive(Debug, thiserror::Error)]
+#[error("{}", describe_stdout(.0))]
+pub struct StdoutError(pub std::io::Error);
+
+fn describe_stdout(e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        "standard output was closed before the output was complete (broken pipe)".to_owned()
+    } else {
+        format!("writing to standard output failed, the output is incomplete: {e}")
+    }
+}
+
+/// The process's exit codes (the README lists them).
+pub mod exit {
+    /// Done; a replay's verdict passed.
+    pub const OK: u8 = 0;
+    /// An error: invalid input, a refused output, the cell, standard output.
+    pub const ERROR: u8 = 1;
+    /// Wrong command-line usage (clap's code).
+    pub const USAGE: u8 = 2;
+    /// `replay`: every location visited, the verdict is FAIL.
+    pub const REPLAY_FAIL: u8 = 3;
+    /// `replay`: ended before the last location.
+    pub const REPLAY_INCOMPLETE: u8 = 4;
+    /// `replay`: the sensor lost the seam at a location.
+    pub const REPLAY_SEAM_LOST: u8 = 5;
+}
+
+/// A replay that ran to its verdict, and the verdict failed.
+#[derive(Debug, thiserror::Error)]
+#[error("replay: {verdict}")]
+pub struct ReplayFailed {
+    /// One of the `exit::REPLAY_*` codes.
+    pub code: u8,
+    /// The verdict, in words.
+    pub verdict: String,
+}
+
+/// The error and its causes, each said once: many of our errors print their
+/// source in their own message already (`{during}: {source}`), and anyhow's
+/// `{:#}` would print it again.
+#[must_use]
+pub fn message_of(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg.push_str(": ");
+            msg.push_str(&c);
+        }
+    }
+    msg
+}
+
+fn exit_code_of(e: &anyhow::Error) -> u8 {
+    e.downcast_ref::<ReplayFailed>()
+        .map_or(exit::ERROR, |r| r.code)
 }
 
 fn run(cmd: Command) -> anyhow::Result<()> {
@@ -97,5 +184,38 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Replay(a) => teach::run_replay(&a),
         Command::Recover(a) => teach::run_recover(&a),
         Command::WorkspaceSweep(a) => sweep::run(&a),
+        Command::Reliability(a) => reliability::run(&a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("teach: {source}")]
+    struct Outer {
+        source: std::io::Error,
+    }
+
+    #[test]
+    fn a_cause_in_the_message_is_not_repeated() {
+        let e = anyhow::Error::new(Outer {
+            source: std::io::Error::other("the journal's disk is full"),
+        });
+        assert_eq!(format!("{e:#}").matches("disk is full").count(), 2);
+        assert_eq!(message_of(&e), "teach: the journal's disk is full");
+        let e = anyhow::Error::new(std::io::Error::other("inner")).context("outer");
+        assert_eq!(message_of(&e), "outer: inner");
+    }
+
+    #[test]
+    fn a_failed_replay_has_its_own_exit_code() {
+        let e = anyhow::Error::new(ReplayFailed {
+            code: exit::REPLAY_SEAM_LOST,
+            verdict: "seam lost at 3 of 12 locations".into(),
+        });
+        assert_eq!(exit_code_of(&e), 5);
+        assert_eq!(exit_code_of(&anyhow::anyhow!("other")), exit::ERROR);
     }
 }

@@ -403,7 +403,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     }
     let s = sweep(&sc, &a.procedure, &a.method, &placements, a.noise)?;
     if a.json {
-        println!("{}", serde_json::to_string(&s)?);
+        outln!("{}", serde_json::to_string(&s)?)?;
         return Ok(());
     }
     let mut out = String::new();
@@ -434,6 +434,6 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
             r.cause.as_deref().unwrap_or("")
         );
     }
-    print!("{out}");
+    out!("{out}")?;
     Ok(())
 }
