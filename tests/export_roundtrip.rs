@@ -268,7 +268,12 @@ fn several_tools_need_a_choice_and_bad_lines_name_their_line() {
     ));
 
     let e = import_tool("\n\nTOOL TRANS(1,2,three)\n", Format::Vplus, "x").expect_err("bad");
-    assert_eq!(e.to_string(), "line 3: TRANS: `three` is not a number");
+    // V+ names are variables: `three` is one the file never sets.
+    assert!(
+        e.to_string()
+            .starts_with("line 3: `three` is not set in this file"),
+        "{e}"
+    );
     let e = import_tool("# nothing here\n", Format::Urscript, "x").expect_err("none");
     assert!(matches!(e, ImportError::NotFound { .. }), "{e}");
     let e = import_tool("set_tcp(p[0,0,0.1])", Format::Urscript, "x").expect_err("short");

@@ -10,6 +10,7 @@ use clap::Args;
 use crate::backend::cell::ToolKind;
 use crate::files::export::{ExportOptions, Format, ToolLoad, export_path_with, export_tool_with};
 use crate::files::import::{choose, import_tools};
+use crate::files::output::write_atomic;
 use crate::files::path::{PATH_SCHEMA, PathFile};
 use crate::files::tool::{TOOL_SCHEMA, ToolFile};
 
@@ -154,7 +155,7 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     };
     match &args.output {
         Some(o) => {
-            std::fs::write(o, out).with_context(|| format!("writing failed: {}", o.display()))?;
+            write_atomic(o, out.as_bytes())?;
             println!(
                 "wrote {} ({}) of the {what} to {}",
                 args.format.label(),
@@ -188,10 +189,12 @@ pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
         }
         (t.name.clone(), 1, t)
     } else {
-        let found =
-            import_tools(&text, args.format).with_context(|| format!("importing {shown}"))?;
-        let chosen = choose(&found, args.select.as_deref())
-            .with_context(|| format!("importing {shown} (pick one with --select LABEL)"))?;
+        // The file last, as every message of seampilot puts it.
+        let found = import_tools(&text, args.format)
+            .map_err(|e| anyhow!("cannot import a tool: {e}: {shown}"))?;
+        let chosen = choose(&found, args.select.as_deref()).map_err(|e| {
+            anyhow!("cannot import a tool: {e} (pick one with --select LABEL): {shown}")
+        })?;
         let name = args
             .name
             .clone()
