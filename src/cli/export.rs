@@ -8,6 +8,7 @@ use anyhow::{Context, anyhow, bail};
 use clap::Args;
 
 use crate::backend::cell::ToolKind;
+use crate::files::declared_schema;
 use crate::files::export::{ExportOptions, Format, ToolLoad, export_path_with, export_tool_with};
 use crate::files::import::{choose, import_tools};
 use crate::files::output::write_atomic;
@@ -86,6 +87,9 @@ pub struct ImportArgs {
 
 /// The `schema` field of a JSON file, with errors that name the file.
 fn schema_of(text: &str, shown: &str) -> anyhow::Result<String> {
+    if let Some(s) = declared_schema(text) {
+        return Ok(s);
+    }
     let v: serde_json::Value =
         serde_json::from_str(text).with_context(|| format!("not a JSON file: {shown}"))?;
     v.get("schema")

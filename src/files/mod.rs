@@ -138,21 +138,55 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
         field,
         message,
     };
+    // JSON has no NaN or infinity, yet other programs write them (`NaN`,
+    // `Infinity`, `1e999`): quoted, they parse, and the field can be named.
+    let (text, non_finite) = quote_non_finite(text);
+    let text = text.as_ref();
     // Schema and version first, so an old or foreign file gets the right message.
-    let head: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| invalid(None, format!("not JSON: {e}")))?;
+    let head: serde_json::Value = match serde_json::from_str(text) {
+        Ok(v) => v,
+        Err(e) => {
+            // A JSON-lines file (a teach journal) says what it is on its first line.
+            let first: Option<serde_json::Value> = text
+                .lines()
+                .next()
+                .and_then(|l| serde_json::from_str(l).ok());
+            if let Some(found) = first
+                .as_ref()
+                .and_then(|v| v.get("schema"))
+                .and_then(serde_json::Value::as_str)
+                .filter(|s| *s != schema)
+            {
+                return Err(invalid(
+                    Some("schema".into()),
+                    wrong_kind(found, schema, what),
+                ));
+            }
+            return Err(invalid(None, format!("not JSON: {e}")));
+        }
+    };
+    if non_finite {
+        if let Some((field, token)) = find_non_finite(&head, String::new()) {
+            return Err(invalid(
+                (!field.is_empty()).then_some(field),
+                format!("`{token}` is not a finite number (JSON has no NaN or infinity)"),
+            ));
+        }
+    }
     match head.get("schema").and_then(serde_json::Value::as_str) {
         Some(s) if s == schema => {}
         Some(s) => {
-            return Err(invalid(
-                Some("schema".into()),
-                format!("expected \"{schema}\", found \"{s}\""),
-            ));
+            return Err(invalid(Some("schema".into()), wrong_kind(s, schema, what)));
         }
         None => {
+            let hint = if head.is_object() {
+                " — a JSON file without one is a report a command printed (`--json`), not a file to load"
+            } else {
+                ""
+            };
             return Err(invalid(
                 Some("schema".into()),
-                format!("missing (expected \"{schema}\")"),
+                format!("missing (expected \"{schema}\"){hint}"),
             ));
         }
     }
@@ -176,6 +210,113 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
         let field = e.path().to_string();
         invalid((field != ".").then_some(field), e.inner().to_string())
     })
+}
+
+/// The `schema` a seampilot JSON file declares, if it has one. Numbers JSON
+/// cannot hold (`NaN`, `1e999`) do not hide it, so the loader can then name
+/// the field they are in.
+#[must_use]
+pub fn declared_schema(text: &str) -> Option<String> {
+    let (text, _) = quote_non_finite(text);
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("schema")?.as_str().map(str::to_owned)
+}
+
+/// What a file of schema `found` is, for a message when `expected` was wanted.
+fn wrong_kind(found: &str, expected: &str, what: &str) -> String {
+    let kind = match found {
+        "seampilot.tool" => "a tool file".to_owned(),
+        "seampilot.path" => "a taught path file (`seampilot teach --out`)".to_owned(),
+        "seampilot.journal" => {
+            "a teach journal (make it a path with `seampilot recover`)".to_owned()
+        }
+        "seampilot.history" => "a calibration history entry".to_owned(),
+        other => format!("a \"{other}\" file"),
+    };
+    format!("this is {kind}, not a {what} (expected \"{expected}\", found \"{found}\")")
+}
+
+/// The prefix of the strings [`quote_non_finite`] puts where a number was.
+const NON_FINITE_MARK: &str = "\u{0}non-finite:";
+
+/// `text` with every bare `NaN`, `Infinity`, `-Infinity`, `inf` and every
+/// number that overflows a double (`1e999`) turned into a marked string, and
+/// whether there was one. Strings are left alone.
+fn quote_non_finite(text: &str) -> (std::borrow::Cow<'_, str>, bool) {
+    let b = text.as_bytes();
+    let mut out = String::new();
+    let (mut copied, mut i, mut in_string) = (0, 0, false);
+    while i < b.len() {
+        let c = b[i];
+        if in_string {
+            match c {
+                b'\\' => i += 1,
+                b'"' => in_string = false,
+                _ => {}
+            }
+            i += 1;
+            continue;
+        }
+        if c == b'"' {
+            in_string = true;
+            i += 1;
+            continue;
+        }
+        let starts = c == b'-' || c.is_ascii_alphanumeric() || c == b'.';
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        i += 1;
+        while i < b.len() && (b[i].is_ascii_alphanumeric() || matches!(b[i], b'.' | b'+' | b'-')) {
+            i += 1;
+        }
+        let token = &text[start..i];
+        let word = token.trim_start_matches('-');
+        let bad = matches!(
+            word.to_ascii_lowercase().as_str(),
+            "nan" | "inf" | "infinity"
+        ) || (word.starts_with(|d: char| d.is_ascii_digit())
+            && token.parse::<f64>().is_ok_and(f64::is_infinite));
+        if bad {
+            out.push_str(&text[copied..start]);
+            out.push('"');
+            out.push_str("\\u0000non-finite:"); // NON_FINITE_MARK, JSON-escaped
+            out.push_str(token);
+            out.push('"');
+            copied = i;
+        }
+    }
+    if copied == 0 {
+        (std::borrow::Cow::Borrowed(text), false)
+    } else {
+        out.push_str(&text[copied..]);
+        (std::borrow::Cow::Owned(out), true)
+    }
+}
+
+/// The field path (`trans[0]`, `calibration.sigma_um[1]`) and original text
+/// of the first marked string in `v`.
+fn find_non_finite(v: &serde_json::Value, at: String) -> Option<(String, String)> {
+    match v {
+        serde_json::Value::String(s) => s
+            .strip_prefix(NON_FINITE_MARK)
+            .map(|token| (at, token.to_owned())),
+        serde_json::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| find_non_finite(x, format!("{at}[{i}]"))),
+        serde_json::Value::Object(map) => map.iter().find_map(|(k, x)| {
+            let field = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            find_non_finite(x, field)
+        }),
+        _ => None,
+    }
 }
 
 /// Write JSON atomically (temporary file, fsync, rename), so a crash never

@@ -91,8 +91,8 @@ impl PathFile {
     ///
     /// # Errors
     /// Unreadable, wrong schema or version, a missing or ill-typed field, a
-    /// non-finite number, arc lengths that decrease; the error names the file
-    /// and the field (`points[3].location`).
+    /// non-finite number, fewer than 2 locations, arc lengths that decrease;
+    /// the error names the file and the field (`points[3].location`).
     pub fn load(path: &std::path::Path) -> Result<Self, super::FileError> {
         let p: Self = super::read_json(path, "path file", PATH_SCHEMA, PATH_VERSION)?;
         p.check()
@@ -122,6 +122,15 @@ impl PathFile {
             && !(s.is_finite() && s > 0.0)
         {
             return Err(("meta.spacing_mm".into(), "must be positive".into()));
+        }
+        if self.points.len() < 2 {
+            return Err((
+                "points".into(),
+                format!(
+                    "a path needs at least 2 locations, found {}: one location has no direction to follow, replay or export",
+                    self.points.len()
+                ),
+            ));
         }
         check_points(&self.points, "points")?;
         check_points(&self.raw, "raw")
