@@ -9,7 +9,9 @@ use clap::Args;
 
 use crate::backend::cell::ToolKind;
 use crate::files::declared_schema;
-use crate::files::export::{ExportOptions, Format, ToolLoad, export_path_with, export_tool_with};
+use crate::files::export::{
+    ExportOptions, Format, RotationColumns, ToolLoad, export_path_with, export_tool_with,
+};
 use crate::files::import::{choose, import_tools};
 use crate::files::output::write_atomic;
 use crate::files::path::{PATH_SCHEMA, PathFile};
@@ -61,6 +63,9 @@ pub struct ExportArgs {
         requires = "mass_kg"
     )]
     pub cog_mm: Option<Vec<f64>>,
+    /// Orientations in CSV and JSON: zyz (V+ yaw, pitch, roll), matrix or quaternion.
+    #[arg(long, default_value = "zyz")]
+    pub rotation: RotationColumns,
 }
 
 /// Arguments of `seampilot import`.
@@ -128,6 +133,7 @@ fn options(args: &ExportArgs) -> anyhow::Result<ExportOptions> {
         speed_mm_s: args.speed_mm_s,
         program_name: args.program_name.clone().or(stem),
         load,
+        rotation: args.rotation,
     })
 }
 
@@ -141,6 +147,12 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     let text =
         std::fs::read_to_string(&args.input).with_context(|| format!("reading failed: {shown}"))?;
     let schema = schema_of(&text, &shown)?;
+    if args.rotation != RotationColumns::Zyz && !matches!(args.format, Format::Json | Format::Csv) {
+        bail!(
+            "--rotation is for csv and json; {} writes its controller's own convention (docs/files.md)",
+            args.format.name()
+        );
+    }
     let opts = options(args)?;
     let (what, out) = if schema == TOOL_SCHEMA {
         let tool = ToolFile::load(&args.input)?;

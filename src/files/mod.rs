@@ -205,11 +205,107 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
             ));
         }
     }
+    // Orientations an export carried beside `trans` (`--rotation`): checked, then dropped.
+    let mut head = head;
+    let stripped = strip_derived_rotations(&mut head, String::new())
+        .map_err(|(field, message)| invalid(Some(field), message))?;
+    let restated;
+    let text = if stripped {
+        restated = head.to_string();
+        restated.as_str()
+    } else {
+        text
+    };
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let field = e.path().to_string();
         invalid((field != ".").then_some(field), e.inner().to_string())
     })
+}
+
+/// How far a carried `rotation_matrix` or `quaternion_wxyz` may differ from
+/// the rotation of its `trans` (per entry; a quaternion and its negative are
+/// the same rotation).
+const DERIVED_ROTATION_TOLERANCE: f64 = 1e-9;
+
+/// Check and remove the `rotation_matrix` / `quaternion_wxyz` that JSON
+/// exports with `--rotation` put beside a `trans` or `location`; whether any
+/// was there. The error names the field and says by how much it disagrees.
+fn strip_derived_rotations(
+    v: &mut serde_json::Value,
+    at: String,
+) -> Result<bool, (String, String)> {
+    use serde_json::Value;
+    let mut any = false;
+    match v {
+        Value::Object(map) => {
+            for (key, form) in [
+                ("rotation_matrix", export::RotationColumns::Matrix),
+                ("quaternion_wxyz", export::RotationColumns::Quaternion),
+            ] {
+                let Some(carried) = map.remove(key) else {
+                    continue;
+                };
+                any = true;
+                let field = if at.is_empty() {
+                    key.to_owned()
+                } else {
+                    format!("{at}.{key}")
+                };
+                let sibling = map.get("trans").or_else(|| map.get("location"));
+                let trans: Option<[f64; 6]> =
+                    sibling.and_then(|t| serde_json::from_value(t.clone()).ok());
+                let Some(trans) = trans else {
+                    return Err((
+                        field,
+                        "only beside a `trans` or `location` of six numbers".into(),
+                    ));
+                };
+                let want = form.values(&trans);
+                let got: Vec<f64> = match form {
+                    export::RotationColumns::Matrix => {
+                        serde_json::from_value::<[[f64; 3]; 3]>(carried).map(|m| m.concat())
+                    }
+                    _ => serde_json::from_value::<[f64; 4]>(carried).map(|q| q.to_vec()),
+                }
+                .map_err(|e| (field.clone(), e.to_string()))?;
+                let diff = |sign: f64| {
+                    got.iter()
+                        .zip(&want)
+                        .map(|(g, w)| (g - sign * w).abs())
+                        .fold(0.0, f64::max)
+                };
+                let off = if form == export::RotationColumns::Quaternion {
+                    diff(1.0).min(diff(-1.0))
+                } else {
+                    diff(1.0)
+                };
+                if !(off <= DERIVED_ROTATION_TOLERANCE) {
+                    return Err((
+                        field,
+                        format!(
+                            "disagrees with the `trans` beside it (by {off:.3e}); edit `trans`, the orientation seampilot uses, and drop this"
+                        ),
+                    ));
+                }
+            }
+            for (k, child) in map.iter_mut() {
+                let field = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                any |= strip_derived_rotations(child, field)?;
+            }
+        }
+        Value::Array(items) => {
+            for (i, child) in items.iter_mut().enumerate() {
+                any |= strip_derived_rotations(child, format!("{at}[{i}]"))?;
+            }
+        }
+        _ => {}
+    }
+    Ok(any)
 }
 
 /// The `schema` a seampilot JSON file declares, if it has one. Numbers JSON

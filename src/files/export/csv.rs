@@ -1,7 +1,9 @@
 //! CSV listing: one location a row, for spreadsheets and plots.
 //!
 //! - Rotation: V+'s yaw, pitch, roll (Z-Y-Z, R = Rz(yaw)·Ry(pitch)·Rz(roll)):
-//!   the `trans` values exactly as the tool or path file stores them.
+//!   the `trans` values exactly as the tool or path file stores them; or,
+//!   with `--rotation matrix|quaternion`, the matrix row by row
+//!   (`r11 .. r33`) or the unit quaternion (`qw, qx, qy, qz`) in their place.
 //! - Units: mm and degrees; the column names say so.
 //! - Rounding: none — every number in its shortest form that reads back to the
 //!   same double.
@@ -14,20 +16,29 @@
 
 use std::fmt::Write;
 
-use super::{PathSource, ToolSource};
+use super::{PathSource, RotationColumns, ToolSource};
 
-fn header(out: &mut String, lines: &[String]) {
+fn header(out: &mut String, lines: &[String], rotation: RotationColumns) {
     for l in lines {
         let _ = writeln!(out, "# {l}");
     }
-    out.push_str(
-        "# yaw, pitch, roll: V+ Z-Y-Z, R = Rz(yaw)*Ry(pitch)*Rz(roll); mm, deg; not rounded\n",
-    );
+    let _ = writeln!(out, "# {}", rotation.describe());
 }
 
-fn location(t: &[f64; 6]) -> String {
-    let v: Vec<String> = t.iter().map(f64::to_string).collect();
+fn location(t: &[f64; 6], rotation: RotationColumns) -> String {
+    let v: Vec<String> = t[..3]
+        .iter()
+        .copied()
+        .chain(rotation.values(t))
+        .map(|x| x.to_string())
+        .collect();
     v.join(",")
+}
+
+fn columns(rotation: RotationColumns) -> String {
+    let mut c = vec!["x_mm", "y_mm", "z_mm"];
+    c.extend(rotation.columns());
+    c.join(",")
 }
 
 fn quoted(s: &str) -> String {
@@ -38,31 +49,38 @@ fn quoted(s: &str) -> String {
     }
 }
 
-pub(super) fn tool(src: &ToolSource) -> String {
+pub(super) fn tool(src: &ToolSource, rotation: RotationColumns) -> String {
     let mut out = String::new();
-    header(&mut out, &src.header);
-    out.push_str("name,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg\n");
+    header(&mut out, &src.header, rotation);
+    let _ = writeln!(out, "name,{}", columns(rotation));
     let _ = writeln!(
         out,
         "{},{}",
         quoted(&src.file.name),
-        location(&src.file.trans)
+        location(&src.file.trans, rotation)
     );
     out
 }
 
-pub(super) fn path(src: &PathSource) -> String {
+pub(super) fn path(src: &PathSource, rotation: RotationColumns) -> String {
     let mut out = String::new();
-    header(&mut out, &src.header);
-    out.push_str(
-        "index,arc_mm,x_mm,y_mm,z_mm,yaw_deg,pitch_deg,roll_deg,xs_mm,ys_mm,zs_mm,rho_deg\n",
+    header(&mut out, &src.header, rotation);
+    let _ = writeln!(
+        out,
+        "index,arc_mm,{},xs_mm,ys_mm,zs_mm,rho_deg",
+        columns(rotation)
     );
     for (i, p) in src.file.points.iter().enumerate() {
         let reading = p.reading.map_or_else(
             || ",,,".to_owned(),
             |r| format!("{},{},{},{}", r.xs_mm, r.ys_mm, r.zs_mm, r.rho_deg),
         );
-        let _ = writeln!(out, "{i},{},{},{reading}", p.arc_mm, location(&p.location));
+        let _ = writeln!(
+            out,
+            "{i},{},{},{reading}",
+            p.arc_mm,
+            location(&p.location, rotation)
+        );
     }
     out
 }

@@ -175,6 +175,36 @@ pub struct ExportOptions {
     /// The tool's mass properties for RAPID; `None` writes tool0's minimal load
     /// with a comment saying it must be set.
     pub load: Option<ToolLoad>,
+    /// How CSV and JSON exports give orientations (the controller formats
+    /// have their own convention).
+    pub rotation: RotationColumns,
+}
+
+/// The orientation columns of CSV and JSON exports (`--rotation`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RotationColumns {
+    /// V+ yaw, pitch, roll (Z-Y-Z), the `trans` values as stored.
+    #[default]
+    Zyz,
+    /// The rotation matrix, row by row: `r11 r12 r13 r21 .. r33`.
+    Matrix,
+    /// The unit quaternion `[w, x, y, z]`, w ≥ 0.
+    Quaternion,
+}
+
+impl std::str::FromStr for RotationColumns {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "zyz" => Ok(Self::Zyz),
+            "matrix" => Ok(Self::Matrix),
+            "quaternion" => Ok(Self::Quaternion),
+            _ => Err(format!(
+                "`{s}` is not a rotation form (zyz, matrix, quaternion)"
+            )),
+        }
+    }
 }
 
 impl Default for ExportOptions {
@@ -185,6 +215,7 @@ impl Default for ExportOptions {
             speed_mm_s: 50.0,
             program_name: None,
             load: None,
+            rotation: RotationColumns::Zyz,
         }
     }
 }
@@ -277,8 +308,8 @@ pub fn export_tool_with(
         Format::Krl => krl::tool(&src, options),
         Format::Fanuc => fanuc::tool(&src, options),
         Format::Urscript => urscript::tool(&src, options),
-        Format::Json => json::tool(tool),
-        Format::Csv => csv::tool(&src),
+        Format::Json => json::tool(tool, options.rotation),
+        Format::Csv => csv::tool(&src, options.rotation),
     })
 }
 
@@ -317,8 +348,8 @@ pub fn export_path_with(
         Format::Krl => krl::path(&src, options),
         Format::Fanuc => fanuc::path(&src, options),
         Format::Urscript => urscript::path(&src, options),
-        Format::Json => json::path(path),
-        Format::Csv => csv::path(&src),
+        Format::Json => json::path(path, options.rotation),
+        Format::Csv => csv::path(&src, options.rotation),
     })
 }
 
@@ -528,5 +559,46 @@ mod tests {
         assert_eq!(identifier("", "t", 5), "t");
         assert_eq!(wrap("abc defg hi", 7), vec!["abc", "defg hi"]);
         assert_eq!(wrap("abcdefghij", 4), vec!["abcd", "efgh", "ij"]);
+    }
+}
+
+impl RotationColumns {
+    /// The column names (CSV) of this form, after `x_mm, y_mm, z_mm`.
+    #[must_use]
+    pub fn columns(self) -> &'static [&'static str] {
+        match self {
+            Self::Zyz => &["yaw_deg", "pitch_deg", "roll_deg"],
+            Self::Matrix => &[
+                "r11", "r12", "r13", "r21", "r22", "r23", "r31", "r32", "r33",
+            ],
+            Self::Quaternion => &["qw", "qx", "qy", "qz"],
+        }
+    }
+
+    /// The orientation of `trans` in this form.
+    #[must_use]
+    pub fn values(self, trans: &[f64; 6]) -> Vec<f64> {
+        let r = *Location::from_array(*trans).rotation();
+        match self {
+            Self::Zyz => trans[3..].to_vec(),
+            Self::Matrix => (0..9).map(|i| r[(i / 3, i % 3)]).collect(),
+            Self::Quaternion => rotation::quaternion_wxyz(&r).to_vec(),
+        }
+    }
+
+    /// A one-line description for file headers.
+    #[must_use]
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Zyz => {
+                "yaw, pitch, roll: V+ Z-Y-Z, R = Rz(yaw)*Ry(pitch)*Rz(roll); mm, deg; not rounded"
+            }
+            Self::Matrix => {
+                "r11..r33: the rotation matrix row by row (columns: the frame's x, y, z axes in its parent); mm; not rounded"
+            }
+            Self::Quaternion => {
+                "qw, qx, qy, qz: unit quaternion, scalar first, qw >= 0; mm; not rounded"
+            }
+        }
     }
 }
