@@ -483,6 +483,7 @@ fn tool_file(location: &Location) -> ToolFile {
         date: "2026-11-02T08:30:00Z".into(),
         assumed: [0.0, 0.0, 300.0, 0.0, 0.0, 0.0],
         cell: "helix".into(),
+        caustics: Vec::new(),
     });
     t
 }

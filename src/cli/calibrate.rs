@@ -26,7 +26,7 @@ use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport, calibrate_tcp};
 use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::backend::{Cell, ToolKind};
 use crate::cli::common::{Answer, Session};
-use crate::files::tool::{CalibrationRecord, ToolFile};
+use crate::files::tool::{CalibrationRecord, CausticRecord, ToolFile};
 use crate::geometry::Location;
 use crate::sim::{Scenario, SimCell, TimeMode};
 
@@ -255,6 +255,7 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
             date: crate::files::now_rfc3339(),
             assumed: report.assumed_tool,
             cell: cell_name(&session.mode),
+            caustics: Vec::new(),
         };
         save_tool(out, ToolKind::Sensor, report.calibrated_tool, record)?;
     }
@@ -642,6 +643,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             date: crate::files::now_rfc3339(),
             assumed: report.assumed_tool,
             cell: cell_name(&session.mode),
+            caustics: report.caustics.iter().map(CausticRecord::of).collect(),
         };
         save_tool(out, ToolKind::Laser, report.calibrated_tool, record)?;
     }

@@ -5,6 +5,7 @@
 pub mod calibrate;
 pub mod common;
 mod export;
+mod fit_caustic;
 mod loc;
 mod monte_carlo;
 mod screenshots;
@@ -56,6 +57,8 @@ pub enum Command {
     Replay(teach::ReplayArgs),
     /// Recover a path from the journal of an interrupted teach.
     Recover(teach::RecoverArgs),
+    /// ISO 11146 fit of a caustic measured elsewhere (CSV: z_mm, d_um or dx_um, dy_um).
+    FitCaustic(fit_caustic::FitCausticArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -92,5 +95,6 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Teach(a) => teach::run_teach(&a),
         Command::Replay(a) => teach::run_replay(&a),
         Command::Recover(a) => teach::run_recover(&a),
+        Command::FitCaustic(a) => fit_caustic::run(&a),
     }
 }

@@ -5,6 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::backend::cell::ToolKind;
+use crate::backend::focus::caustic::{CausticAxes, CausticFit};
+use crate::backend::focus::scan::Caustic;
 use crate::geometry::Location;
 
 /// The schema name every tool file carries.
@@ -46,6 +48,74 @@ pub struct CalibrationRecord {
     pub assumed: [f64; 6],
     /// The cell: a scenario name or a serial port.
     pub cell: String,
+    /// Every caustic of a laser-focus calibration, measured and fitted
+    /// planes (empty for the sensor).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub caustics: Vec<CausticRecord>,
+}
+
+/// One caustic of a focus calibration as the record keeps it: the raw
+/// planes beside the fitted diameter at each, and the fits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CausticRecord {
+    /// Which orientation ("0°", "yA +28°").
+    pub orientation: String,
+    /// Rotations about the assumed focus's x, y, z (deg).
+    pub angles_deg: [f64; 3],
+    /// The calibration iteration it belongs to (1-based).
+    pub iteration: usize,
+    /// The ISO 11146 fit of the mean diameter.
+    pub fit: CausticFit,
+    /// The fits along the analyzer's x and y, when both show a waist.
+    #[serde(default)]
+    pub axes: Option<CausticAxes>,
+    /// Every plane: measured and fitted.
+    pub planes: Vec<PlaneRecord>,
+}
+
+/// One plane of a recorded caustic.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneRecord {
+    /// Scan position (mm).
+    pub s_mm: f64,
+    /// World z of the commanded focus (mm).
+    pub z_mm: f64,
+    /// The analyzer's raw D4σ diameters along its x and y (µm).
+    pub d4s_um: [f64; 2],
+    /// The beam diameter, oblique stretch divided out (µm).
+    pub d_um: f64,
+    /// The fit's diameter at this plane (µm).
+    pub fit_d_um: f64,
+    /// The beam centroid in the analyzer plane (mm).
+    pub centroid_mm: [f64; 2],
+}
+
+impl CausticRecord {
+    /// The record of a measured caustic.
+    #[must_use]
+    pub fn of(c: &Caustic) -> Self {
+        Self {
+            orientation: c.orientation.clone(),
+            angles_deg: c.angles_deg,
+            iteration: c.iteration,
+            fit: c.fit,
+            axes: c.axes,
+            planes: c
+                .planes
+                .iter()
+                .map(|p| PlaneRecord {
+                    s_mm: p.s_mm,
+                    z_mm: p.z_mm,
+                    d4s_um: p.d4s_um,
+                    d_um: p.d_um,
+                    fit_d_um: c.fit.d_at_um(p.s_mm),
+                    centroid_mm: p.centroid_mm,
+                })
+                .collect(),
+        }
+    }
 }
 
 impl ToolFile {

@@ -115,9 +115,39 @@ pub struct CausticFit {
     pub within_rayleigh: usize,
     /// χ² of the fit with its degrees of freedom.
     pub chi2: f64,
+    /// Divergence along the scan Θ_s = √C (mrad = µm per mm): with s0 and
+    /// d0 it gives the fitted diameter at any scan position.
+    #[serde(default)]
+    pub theta_scan_mrad: f64,
+}
+
+/// The caustic fitted along the analyzer's x and y separately (ISO 11146's
+/// principal axes when the beam is aligned with them): an astigmatic beam has
+/// its waists at different positions, or different M².
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CausticAxes {
+    /// From the x diameters.
+    pub x: CausticFit,
+    /// From the y diameters.
+    pub y: CausticFit,
+}
+
+impl CausticAxes {
+    /// The astigmatic waist separation z0x − z0y (mm).
+    #[must_use]
+    pub fn astigmatism_mm(&self) -> f64 {
+        self.x.z0_mm - self.y.z0_mm
+    }
 }
 
 impl CausticFit {
+    /// The fitted diameter at scan position `s_mm`:
+    /// `√(d0² + (Θ_s·(s − s0))²)` (µm).
+    #[must_use]
+    pub fn d_at_um(&self, s_mm: f64) -> f64 {
+        self.d0_um.hypot(self.theta_scan_mrad * (s_mm - self.s0_mm))
+    }
+
     /// The summary the procedure events carry.
     #[must_use]
     pub fn summary(&self) -> CausticSummary {
@@ -240,6 +270,35 @@ pub fn fit_caustic(
             .filter(|p| (p.s_mm - s0).abs() <= zr_s)
             .count(),
         chi2: fit.chi2,
+        theta_scan_mrad: c.sqrt(),
+    })
+}
+
+/// Fit the caustic along the analyzer's x and y separately: each D4σ
+/// diameter with its own oblique stretch divided out, then [`fit_caustic`].
+///
+/// # Errors
+/// As [`fit_caustic`], for either axis.
+pub fn fit_caustic_axes(
+    planes: &[CausticPlane],
+    geo: &ScanGeometry,
+    noise: &BeamNoise,
+    wavelength_nm: f64,
+    z_of_s: impl Fn(f64) -> f64,
+) -> Result<CausticAxes, CausticError> {
+    let stretch = geo.stretch();
+    let axis = |k: usize| -> Vec<CausticPlane> {
+        planes
+            .iter()
+            .map(|p| CausticPlane {
+                d_um: p.d4s_um[k] / stretch[k],
+                ..*p
+            })
+            .collect()
+    };
+    Ok(CausticAxes {
+        x: fit_caustic(&axis(0), geo, noise, wavelength_nm, &z_of_s)?,
+        y: fit_caustic(&axis(1), geo, noise, wavelength_nm, &z_of_s)?,
     })
 }
 
@@ -356,6 +415,51 @@ mod tests {
         let c = centroid_at(&planes, f.s0_mm, &geo, &noise).expect("line");
         assert!((c.at_mm[0] - 1.0).abs() < 1e-9 && (c.at_mm[1] + 0.3).abs() < 1e-9);
         assert!((c.slope[0] - 0.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn astigmatic_beam_fitted_per_axis() {
+        // x: d0 = 300 µm, zR = 2.5 mm, waist at s = +0.5; y: 330 µm, 3.0 mm,
+        // waist at −0.4. Exact hyperbolas, normal incidence.
+        let hyper = |d0: f64, zr: f64, s0: f64, s: f64| d0 * (1.0 + ((s - s0) / zr).powi(2)).sqrt();
+        let planes: Vec<CausticPlane> = (0..21)
+            .map(|i| {
+                let s = -8.0 + 16.0 * f64::from(i) / 20.0;
+                let m = BeamMeasurement {
+                    t_s: 0.0,
+                    d4s_x_um: hyper(300.0, 2.5, 0.5, s),
+                    d4s_y_um: hyper(330.0, 3.0, -0.4, s),
+                    centroid_x_mm: 0.0,
+                    centroid_y_mm: 0.0,
+                    power_w: 100.0,
+                };
+                CausticPlane::new(s, 100.0 + s, &m, [1.0, 1.0])
+            })
+            .collect();
+        let geo = ScanGeometry {
+            plane: Location::identity(),
+            beam: -Vector3::z(),
+            scan: Vector3::z(),
+        };
+        let noise = BeamNoise {
+            robot_um: 0.0,
+            diameter_pct: 1.0,
+            centroid_um: 0.0,
+        };
+        let a = fit_caustic_axes(&planes, &geo, &noise, 1064.0, |s| 100.0 + s).expect("fits");
+        assert!(
+            (a.x.z0_mm - 100.5).abs() < 1e-9 && (a.y.z0_mm - 99.6).abs() < 1e-9,
+            "{a:?}"
+        );
+        assert!((a.astigmatism_mm() - 0.9).abs() < 1e-9);
+        assert!((a.x.d0_um - 300.0).abs() < 1e-6 && (a.y.rayleigh_mm - 3.0).abs() < 1e-9);
+        // M² = π·d0·Θ/(4λ), Θ = d0/zR: x 0.3·0.12, y 0.33·0.11 (mm, rad).
+        let m2 = |d0_mm: f64, zr_mm: f64| {
+            std::f64::consts::PI * d0_mm * (d0_mm / zr_mm) / (4.0 * 1.064e-3)
+        };
+        assert!((a.x.m2 - m2(0.3, 2.5)).abs() < 1e-9 && (a.y.m2 - m2(0.33, 3.0)).abs() < 1e-9);
+        // The fitted diameter at a plane is the hyperbola's.
+        assert!((a.y.d_at_um(2.0) - hyper(330.0, 3.0, -0.4, 2.0)).abs() < 1e-6);
     }
 
     #[test]

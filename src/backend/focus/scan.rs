@@ -9,7 +9,8 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::caustic::{
-    BeamNoise, CausticError, CausticFit, CausticPlane, ScanGeometry, centroid_at, fit_caustic,
+    BeamNoise, CausticAxes, CausticError, CausticFit, CausticPlane, ScanGeometry, centroid_at,
+    fit_caustic, fit_caustic_axes,
 };
 use super::laser::LaserSession;
 use crate::backend::cell::Cell;
@@ -71,6 +72,9 @@ pub struct Caustic {
     pub centroid_slope: [f64; 2],
     /// Planes measured for it, coarse search and rescans included.
     pub planes_measured: usize,
+    /// The fit along the analyzer's x and y separately (astigmatism), when
+    /// both axes show a waist.
+    pub axes: Option<CausticAxes>,
 }
 
 /// What a scan needs besides the cell.
@@ -238,6 +242,10 @@ pub fn caustic(
                 orientation: orientation.to_owned(),
                 fit: fit.summary(),
             });
+            let axes = fit_caustic_axes(&planes, &geo, &sc.noise, sc.wavelength_nm, |x| {
+                base.position().z + x
+            })
+            .ok();
             return Ok(Caustic {
                 orientation: orientation.to_owned(),
                 angles_deg: spec.angles_deg,
@@ -249,6 +257,7 @@ pub fn caustic(
                 centroid_sigma_um: wc.sigma_um,
                 centroid_slope: wc.slope,
                 planes_measured: measured,
+                axes,
             });
         }
         center = fit.s0_mm;

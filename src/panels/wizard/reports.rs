@@ -12,7 +12,7 @@ use crate::backend::focus::caustic::ScanGeometry;
 use crate::backend::procedure::{ProcedureError, ProcedureEvent};
 use crate::backend::tcp::TcpReport;
 use crate::backend::tcp::components::LMethod;
-use crate::files::tool::CalibrationRecord;
+use crate::files::tool::{CalibrationRecord, CausticRecord};
 use crate::geometry::Location;
 
 /// One calibration iteration (µm).
@@ -198,6 +198,7 @@ impl TcpView {
             date,
             assumed: self.assumed,
             cell,
+            caustics: Vec::new(),
         }
     }
 }
@@ -291,6 +292,8 @@ pub struct FocusView {
     pub pulses: usize,
     /// Power of every pulse (W).
     pub power_w: f64,
+    /// Every caustic as the calibration record keeps it (raw and fitted planes).
+    pub records: Vec<CausticRecord>,
 }
 
 impl FocusView {
@@ -363,6 +366,7 @@ impl FocusView {
                 z0_sigma_um: r.caustic.z0_sigma_um,
             },
             caustics,
+            records: r.caustics.iter().map(CausticRecord::of).collect(),
             iterations,
             skipped: r.skipped.clone(),
             sensor_tool: r.sensor_tool,
@@ -385,6 +389,7 @@ impl FocusView {
             date,
             assumed: self.assumed,
             cell,
+            caustics: self.records.clone(),
         }
     }
 }

@@ -1,0 +1,217 @@
+//! `seampilot fit-caustic FILE.csv`: the ISO 11146 caustic fit of the focus
+//! calibration ([`crate::backend::focus::caustic`]) on a caustic measured
+//! elsewhere — a CSV with a `z_mm` column and either `d_um` or `dx_um` and
+//! `dy_um` (then each axis is fitted too: astigmatism). `#` lines are
+//! comments; `,`, `;` or tabs separate the fields. The beam is taken to meet
+//! the planes square (no oblique stretch), the diameters as D4σ.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use clap::Args;
+use nalgebra::Vector3;
+use serde_json::json;
+
+use crate::backend::devices::BeamMeasurement;
+use crate::backend::focus::caustic::{
+    BeamNoise, CausticAxes, CausticFit, CausticPlane, ScanGeometry, fit_caustic, fit_caustic_axes,
+};
+use crate::geometry::Location;
+
+/// Arguments of `seampilot fit-caustic`.
+#[derive(Debug, Args)]
+pub struct FitCausticArgs {
+    /// The caustic: columns `z_mm` and `d_um`, or `z_mm`, `dx_um` and `dy_um`.
+    pub file: PathBuf,
+    /// The laser's wavelength (nm), for M².
+    #[arg(long, default_value_t = 1064.0)]
+    pub wavelength_nm: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The diameters' relative noise the fit weights with (1 %, a beam
+/// analyzer's usual repeatability); it sets the weights, not the result of an
+/// exact hyperbola.
+const DIAMETER_NOISE_PCT: f64 = 1.0;
+
+/// ISO 11146: at least 10 planes, at least 5 of them within one Rayleigh length.
+fn iso_notes(f: &CausticFit) -> Vec<String> {
+    let mut notes = Vec::new();
+    if f.planes < 10 {
+        notes.push(format!(
+            "ISO 11146 asks for at least 10 planes; this caustic has {}",
+            f.planes
+        ));
+    }
+    if f.within_rayleigh < 5 {
+        notes.push(format!(
+            "ISO 11146 asks for at least 5 planes within one Rayleigh length of the waist; {} are",
+            f.within_rayleigh
+        ));
+    }
+    notes
+}
+
+/// Read the caustic's planes, and whether it has per-axis diameters.
+fn read_planes(text: &str, shown: &str) -> anyhow::Result<(Vec<CausticPlane>, bool)> {
+    let mut rows = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let Some((_, header)) = rows.next() else {
+        bail!("no header line (z_mm and d_um, or z_mm, dx_um and dy_um): {shown}");
+    };
+    let sep = if header.contains('\t') {
+        '\t'
+    } else if header.contains(';') {
+        ';'
+    } else {
+        ','
+    };
+    let names: Vec<String> = header
+        .split(sep)
+        .map(|n| n.trim().trim_matches('"').to_ascii_lowercase())
+        .collect();
+    let col = |n: &str| names.iter().position(|c| c == n);
+    let Some(z) = col("z_mm") else {
+        bail!("no `z_mm` column (found: {}): {shown}", names.join(", "));
+    };
+    let (d, dx, dy) = (col("d_um"), col("dx_um"), col("dy_um"));
+    let per_axis = dx.is_some() && dy.is_some();
+    if d.is_none() && !per_axis {
+        bail!(
+            "no diameters: a `d_um` column, or `dx_um` and `dy_um` (found: {}): {shown}",
+            names.join(", ")
+        );
+    }
+    let mut planes = Vec::new();
+    for (i, row) in rows {
+        let line = i + 1;
+        let fields: Vec<&str> = row.split(sep).collect();
+        let get = |c: usize, name: &str| -> anyhow::Result<f64> {
+            let t = fields.get(c).map_or("", |f| f.trim());
+            match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => bail!("line {line}: {name}: `{t}` is not a finite number: {shown}"),
+            }
+        };
+        let z_mm = get(z, "z_mm")?;
+        let (dx_um, dy_um) = match (dx, dy) {
+            (Some(x), Some(y)) if per_axis => (get(x, "dx_um")?, get(y, "dy_um")?),
+            _ => {
+                let v = get(d.unwrap_or(0), "d_um")?;
+                (v, v)
+            }
+        };
+        if !(dx_um > 0.0 && dy_um > 0.0) {
+            bail!("line {line}: a diameter must be positive ({dx_um}, {dy_um} µm): {shown}");
+        }
+        let m = BeamMeasurement {
+            t_s: 0.0,
+            d4s_x_um: dx_um,
+            d4s_y_um: dy_um,
+            centroid_x_mm: 0.0,
+            centroid_y_mm: 0.0,
+            power_w: 0.0,
+        };
+        planes.push(CausticPlane::new(z_mm, z_mm, &m, [1.0, 1.0]));
+    }
+    Ok((planes, per_axis))
+}
+
+/// The fit of a caustic file: the mean diameter, and each axis when given.
+///
+/// # Errors
+/// An unreadable file, missing columns, a bad number (with its line), a
+/// caustic without a waist.
+pub fn fit_file(args: &FitCausticArgs) -> anyhow::Result<(CausticFit, Option<CausticAxes>, usize)> {
+    let shown = args.file.display().to_string();
+    if !(args.wavelength_nm.is_finite() && args.wavelength_nm > 0.0) {
+        bail!(
+            "--wavelength-nm must be positive, not {}",
+            args.wavelength_nm
+        );
+    }
+    let text =
+        std::fs::read_to_string(&args.file).with_context(|| format!("reading failed: {shown}"))?;
+    let (planes, per_axis) = read_planes(&text, &shown)?;
+    let geo = ScanGeometry {
+        plane: Location::identity(),
+        beam: -Vector3::z(),
+        scan: Vector3::z(),
+    };
+    let noise = BeamNoise {
+        robot_um: 0.0,
+        diameter_pct: DIAMETER_NOISE_PCT,
+        centroid_um: 0.0,
+    };
+    let fit = fit_caustic(&planes, &geo, &noise, args.wavelength_nm, |s| s)
+        .map_err(|e| anyhow::anyhow!("{e}: {shown}"))?;
+    let axes = if per_axis {
+        Some(
+            fit_caustic_axes(&planes, &geo, &noise, args.wavelength_nm, |s| s)
+                .map_err(|e| anyhow::anyhow!("per axis: {e}: {shown}"))?,
+        )
+    } else {
+        None
+    };
+    Ok((fit, axes, planes.len()))
+}
+
+fn line(name: &str, f: &CausticFit) -> String {
+    format!(
+        "  {name:<5} d0 = {:.1} µm at z0 = {:.4} mm (1σ {:.1} µm), zR = {:.3} mm, Θ = {:.2} mrad, M² = {:.3}, {} of {} planes within zR\n",
+        f.d0_um,
+        f.z0_mm,
+        f.s0_sigma_um,
+        f.rayleigh_mm,
+        f.theta_mrad,
+        f.m2,
+        f.within_rayleigh,
+        f.planes
+    )
+}
+
+/// Run `seampilot fit-caustic`.
+///
+/// # Errors
+/// As [`fit_file`].
+pub fn run(args: &FitCausticArgs) -> anyhow::Result<()> {
+    let (fit, axes, n) = fit_file(args)?;
+    let notes = iso_notes(&fit);
+    if args.json {
+        let v = json!({
+            "file": args.file,
+            "wavelength_nm": args.wavelength_nm,
+            "planes": n,
+            "fit": fit,
+            "x": axes.map(|a| a.x),
+            "y": axes.map(|a| a.y),
+            "astigmatism_mm": axes.map(|a| a.astigmatism_mm()),
+            "iso11146_notes": notes,
+        });
+        println!("{v}");
+        return Ok(());
+    }
+    let mut out = format!(
+        "caustic fit (ISO 11146, d² = d0² + Θ²·(z − z0)², D4σ), {n} planes, λ = {} nm: {}\n",
+        args.wavelength_nm,
+        args.file.display()
+    );
+    out.push_str(&line("mean", &fit));
+    if let Some(a) = axes {
+        out.push_str(&line("x", &a.x));
+        out.push_str(&line("y", &a.y));
+        out.push_str(&format!(
+            "  astigmatism z0x − z0y = {:+.4} mm\n",
+            a.astigmatism_mm()
+        ));
+    }
+    for n in notes {
+        out.push_str(&format!("  note: {n}\n"));
+    }
+    print!("{out}");
+    Ok(())
+}

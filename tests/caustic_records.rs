@@ -1,0 +1,146 @@
+//! Raw data out (issue 16, item 2): `seampilot fit-caustic` on caustics
+//! measured elsewhere, checked against hyperbolas worked out by hand, and the
+//! caustics a focus calibration keeps in its record — measured and fitted
+//! planes, the fit per axis.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+use seampilot::files::tool::ToolFile;
+
+fn seampilot(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_seampilot"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// d(z) = d0·√(1 + ((z − z0)/zR)²).
+fn hyperbola(d0_um: f64, zr_mm: f64, z0_mm: f64, z_mm: f64) -> f64 {
+    d0_um * (1.0 + ((z_mm - z0_mm) / zr_mm).powi(2)).sqrt()
+}
+
+/// M² = π·d0·Θ/(4λ) with Θ = d0/zR (D4σ, full angle).
+fn m2(d0_um: f64, zr_mm: f64, wavelength_nm: f64) -> f64 {
+    let (d0_mm, lambda_mm) = (d0_um * 1e-3, wavelength_nm * 1e-6);
+    std::f64::consts::PI * d0_mm * (d0_mm / zr_mm) / (4.0 * lambda_mm)
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn fit_caustic_on_a_round_beam() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // 17 planes over ±3 zR around z0 = 12.5 mm: d0 = 300 µm, zR = 2.5 mm.
+    let mut csv = String::from("# measured elsewhere\nz_mm,d_um\n");
+    for i in 0..17 {
+        let z = 12.5 - 7.5 + 15.0 * f64::from(i) / 16.0;
+        csv.push_str(&format!("{z},{}\n", hyperbola(300.0, 2.5, 12.5, z)));
+    }
+    let f = dir.path().join("c.csv");
+    std::fs::write(&f, csv).expect("writes");
+    let path = f.to_str().expect("utf-8");
+    let (ok, out, err) = seampilot(&["fit-caustic", path, "--json"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).expect("JSON");
+    let fit = &v["fit"];
+    assert!((num(&fit["z0_mm"]) - 12.5).abs() < 1e-9, "{fit}");
+    assert!((num(&fit["d0_um"]) - 300.0).abs() < 1e-6, "{fit}");
+    assert!((num(&fit["rayleigh_mm"]) - 2.5).abs() < 1e-9, "{fit}");
+    assert!((num(&fit["m2"]) - m2(300.0, 2.5, 1064.0)).abs() < 1e-9, "{fit}");
+    assert!(v["x"].is_null() && v["iso11146_notes"].as_array().is_some_and(Vec::is_empty));
+    // M² scales with 1/λ; the geometry does not change.
+    let (ok, out, err) = seampilot(&["fit-caustic", path, "--wavelength-nm", "532", "--json"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).expect("JSON");
+    assert!((num(&v["fit"]["m2"]) - m2(300.0, 2.5, 532.0)).abs() < 1e-9);
+    let (ok, out, err) = seampilot(&["fit-caustic", path]);
+    assert!(ok, "{err}");
+    assert!(out.contains("d0 = 300.0 µm at z0 = 12.5000 mm"), "{out}");
+}
+
+#[test]
+fn fit_caustic_per_axis_shows_astigmatism() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    // x: 300 µm, zR 2.5 mm, waist at 10.4; y: 340 µm, zR 3.2 mm, waist at 9.8.
+    let mut csv = String::from("z_mm;dx_um;dy_um\n");
+    for i in 0..21 {
+        let z = 2.0 + 16.0 * f64::from(i) / 20.0;
+        csv.push_str(&format!(
+            "{z};{};{}\n",
+            hyperbola(300.0, 2.5, 10.4, z),
+            hyperbola(340.0, 3.2, 9.8, z)
+        ));
+    }
+    let f = dir.path().join("astig.csv");
+    std::fs::write(&f, csv).expect("writes");
+    let (ok, out, err) = seampilot(&["fit-caustic", f.to_str().expect("utf-8"), "--json"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).expect("JSON");
+    assert!((num(&v["x"]["z0_mm"]) - 10.4).abs() < 1e-9, "{v}");
+    assert!((num(&v["y"]["z0_mm"]) - 9.8).abs() < 1e-9, "{v}");
+    assert!((num(&v["astigmatism_mm"]) - 0.6).abs() < 1e-9, "{v}");
+    assert!((num(&v["x"]["m2"]) - m2(300.0, 2.5, 1064.0)).abs() < 1e-9);
+    assert!((num(&v["y"]["m2"]) - m2(340.0, 3.2, 1064.0)).abs() < 1e-9);
+}
+
+#[test]
+fn fit_caustic_refuses_bad_files_with_the_line() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (text, says) in [
+        ("z,d\n1,2\n", "no `z_mm` column"),
+        ("z_mm,w_um\n1,2\n", "no diameters"),
+        ("z_mm,d_um\n1,300\n2,NaN\n", "line 3: d_um: `NaN` is not a finite number"),
+        ("z_mm,d_um\n1,300\n2,310\n", "at least 5 planes"),
+        ("z_mm,d_um\n1,-3\n", "must be positive"),
+    ] {
+        let f = dir.path().join("bad.csv");
+        std::fs::write(&f, text).expect("writes");
+        let (ok, _, err) = seampilot(&["fit-caustic", f.to_str().expect("utf-8")]);
+        assert!(!ok && err.contains(says), "{text:?}: {err}");
+    }
+}
+
+#[test]
+fn a_focus_calibration_records_every_caustic() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("laser.tool.json");
+    let (ok, _, err) = seampilot(&[
+        "calibrate-focus",
+        "--scenario",
+        "paper",
+        "--method",
+        "paper",
+        "--seed",
+        "5",
+        "--skip-sensor",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(ok, "{err}");
+    let t = ToolFile::load(&out).expect("loads");
+    let c = t.calibration.expect("a record");
+    assert!(c.caustics.len() >= 5, "{}", c.caustics.len());
+    for rec in &c.caustics {
+        assert!(rec.planes.len() >= 10, "{}", rec.orientation);
+        let f = &rec.fit;
+        for p in &rec.planes {
+            // The fitted plane, worked out from the fit's own parameters.
+            let want = (f.d0_um.powi(2) + (f.theta_scan_mrad * (p.s_mm - f.s0_mm)).powi(2)).sqrt();
+            assert!((p.fit_d_um - want).abs() < 1e-9);
+            // Measured and fitted agree to the analyzer's noise (a few %).
+            assert!((p.d_um / p.fit_d_um - 1.0).abs() < 0.1, "{p:?}");
+        }
+        let axes = rec.axes.expect("both axes fit");
+        // The simulated beam is round: its waists coincide to the noise.
+        assert!(axes.astigmatism_mm().abs() < 0.5, "{}: {axes:?}", rec.orientation);
+    }
+}
