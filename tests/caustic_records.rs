@@ -12,6 +12,8 @@ use seampilot::files::tool::ToolFile;
 fn seampilot(args: &[&str]) -> (bool, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_seampilot"))
         .args(args)
+        // A saved calibration is archived in the data folder's history: not the user's.
+        .env("SEAMPILOT_DATA", env!("CARGO_TARGET_TMPDIR"))
         .output()
         .expect("runs");
     (
@@ -55,7 +57,10 @@ fn fit_caustic_on_a_round_beam() {
     assert!((num(&fit["z0_mm"]) - 12.5).abs() < 1e-9, "{fit}");
     assert!((num(&fit["d0_um"]) - 300.0).abs() < 1e-6, "{fit}");
     assert!((num(&fit["rayleigh_mm"]) - 2.5).abs() < 1e-9, "{fit}");
-    assert!((num(&fit["m2"]) - m2(300.0, 2.5, 1064.0)).abs() < 1e-9, "{fit}");
+    assert!(
+        (num(&fit["m2"]) - m2(300.0, 2.5, 1064.0)).abs() < 1e-9,
+        "{fit}"
+    );
     assert!(v["x"].is_null() && v["iso11146_notes"].as_array().is_some_and(Vec::is_empty));
     // M² scales with 1/λ; the geometry does not change.
     let (ok, out, err) = seampilot(&["fit-caustic", path, "--wavelength-nm", "532", "--json"]);
@@ -98,7 +103,10 @@ fn fit_caustic_refuses_bad_files_with_the_line() {
     for (text, says) in [
         ("z,d\n1,2\n", "no `z_mm` column"),
         ("z_mm,w_um\n1,2\n", "no diameters"),
-        ("z_mm,d_um\n1,300\n2,NaN\n", "line 3: d_um: `NaN` is not a finite number"),
+        (
+            "z_mm,d_um\n1,300\n2,NaN\n",
+            "line 3: d_um: `NaN` is not a finite number",
+        ),
         ("z_mm,d_um\n1,300\n2,310\n", "at least 5 planes"),
         ("z_mm,d_um\n1,-3\n", "must be positive"),
     ] {
@@ -141,6 +149,10 @@ fn a_focus_calibration_records_every_caustic() {
         }
         let axes = rec.axes.expect("both axes fit");
         // The simulated beam is round: its waists coincide to the noise.
-        assert!(axes.astigmatism_mm().abs() < 0.5, "{}: {axes:?}", rec.orientation);
+        assert!(
+            axes.astigmatism_mm().abs() < 0.5,
+            "{}: {axes:?}",
+            rec.orientation
+        );
     }
 }

@@ -6,6 +6,8 @@ use serde_json::Value;
 fn run(args: &[&str]) -> Value {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_seampilot"))
         .args(args)
+        // A saved calibration is archived in the data folder's history: not the user's.
+        .env("SEAMPILOT_DATA", env!("CARGO_TARGET_TMPDIR"))
         .output()
         .expect("runs");
     assert!(

@@ -257,7 +257,13 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
             cell: cell_name(&session.mode),
             caustics: Vec::new(),
         };
-        save_tool(out, ToolKind::Sensor, report.calibrated_tool, record)?;
+        save_tool(
+            out,
+            ToolKind::Sensor,
+            report.calibrated_tool,
+            record,
+            serde_json::to_value(&report)?,
+        )?;
     }
     if a.json {
         println!("{}", serde_json::to_string(&report)?);
@@ -279,11 +285,15 @@ fn cell_name(mode: &crate::backend::CellMode) -> String {
 }
 
 /// Write a calibrated tool as a tool file with its calibration record.
+/// Save the calibrated tool (the calibration is accepted) and archive it in
+/// the calibration history with the run's report; the drift from the
+/// previous calibration goes to stderr.
 fn save_tool(
     out: &std::path::Path,
     kind: ToolKind,
     trans: [f64; 6],
     record: CalibrationRecord,
+    report: serde_json::Value,
 ) -> anyhow::Result<()> {
     let name = match kind {
         ToolKind::Sensor => "sensor (calibrated)",
@@ -293,6 +303,10 @@ fn save_tool(
     f.trans = trans;
     f.calibration = Some(record);
     f.save(out)?;
+    if let Some((_, Some(d))) = crate::files::history::archive_tool(&f, report)? {
+        let mark = if d.flagged { "DRIFT: " } else { "" };
+        eprintln!("{mark}{}", d.message(kind));
+    }
     Ok(())
 }
 
@@ -645,7 +659,13 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             cell: cell_name(&session.mode),
             caustics: report.caustics.iter().map(CausticRecord::of).collect(),
         };
-        save_tool(out, ToolKind::Laser, report.calibrated_tool, record)?;
+        save_tool(
+            out,
+            ToolKind::Laser,
+            report.calibrated_tool,
+            record,
+            serde_json::to_value(&report)?,
+        )?;
     }
     if a.json {
         println!("{}", serde_json::to_string(&report)?);

@@ -6,6 +6,7 @@ pub mod calibrate;
 pub mod common;
 mod export;
 mod fit_caustic;
+mod history;
 mod loc;
 mod monte_carlo;
 mod screenshots;
@@ -59,6 +60,8 @@ pub enum Command {
     Recover(teach::RecoverArgs),
     /// ISO 11146 fit of a caustic measured elsewhere (CSV: z_mm, d_um or dx_um, dy_um).
     FitCaustic(fit_caustic::FitCausticArgs),
+    /// The archived calibrations of each tool, with their drift (data folder, `$SEAMPILOT_DATA`).
+    History(history::HistoryArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -96,5 +99,6 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Replay(a) => teach::run_replay(&a),
         Command::Recover(a) => teach::run_recover(&a),
         Command::FitCaustic(a) => fit_caustic::run(&a),
+        Command::History(a) => history::run(&a),
     }
 }

@@ -2,6 +2,7 @@
 //! and the exporters/importers for controller languages.
 
 pub mod export;
+pub mod history;
 pub mod import;
 pub mod output;
 pub mod path;
