@@ -27,6 +27,9 @@ pub enum Action {
     Note(Level, String),
     /// Show a panel.
     Show(Panel),
+    /// A calibration was accepted (its tool file saved): archive it in the
+    /// calibration history.
+    Archive(Box<crate::files::tool::ToolFile>),
 }
 
 /// A continuous jog: one axis, one direction, while the button is held.

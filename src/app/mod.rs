@@ -251,6 +251,21 @@ impl SeamPilotApp {
             },
             Action::Note(level, message) => self.live.log(level, Source::Operator, message),
             Action::Show(panel) => self.prefs.panel = panel,
+            Action::Archive(tool) => {
+                // Only where the app may look at the machine (not in renders and tests).
+                if self.options.list_ports {
+                    match crate::files::history::archive_tool(&tool, serde_json::Value::Null) {
+                        Ok(Some((path, _))) => self.live.log(
+                            Level::Info,
+                            Source::Operator,
+                            format!("calibration archived: {}", path.display()),
+                        ),
+                        Ok(None) => {}
+                        Err(e) => self.live.log(Level::Error, Source::Operator, e.to_string()),
+                    }
+                    self.panels.history.reload();
+                }
+            }
         }
     }
 

@@ -1120,7 +1120,16 @@ fn save_step(
             accept_row(ui, cx, v, accepted, todo, false);
             ui.add_space(6.0);
             let record = v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live));
-            if wizard::record_and_save(ui, cx, "focus-record", tool_name, &record, message) {
+            if wizard::record_and_save(
+                ui,
+                cx,
+                "focus-record",
+                ToolKind::Laser,
+                &v.calibrated,
+                tool_name,
+                &record,
+                message,
+            ) {
                 todo.push(Do::SaveDialog);
             }
         });

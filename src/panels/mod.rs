@@ -9,6 +9,7 @@
 pub mod connection;
 pub mod focus_wizard;
 pub mod getting_started;
+pub mod history;
 pub mod log;
 pub mod nav;
 pub mod path_plots;
@@ -47,13 +48,15 @@ pub enum Panel {
     Replay,
     /// Tool definitions.
     Tools,
+    /// Every accepted calibration over time.
+    History,
     /// Every event and error.
     Log,
 }
 
 impl Panel {
     /// The navigation's order.
-    pub const ALL: [Panel; 8] = [
+    pub const ALL: [Panel; 9] = [
         Self::Connection,
         Self::Pendant,
         Self::TcpWizard,
@@ -61,6 +64,7 @@ impl Panel {
         Self::Teach,
         Self::Replay,
         Self::Tools,
+        Self::History,
         Self::Log,
     ];
 
@@ -75,6 +79,7 @@ impl Panel {
             Self::Teach => "Teach",
             Self::Replay => "Replay",
             Self::Tools => "Tools",
+            Self::History => "History",
             Self::Log => "Log",
         }
     }
@@ -90,6 +95,7 @@ impl Panel {
             Self::Teach => "Follow the seam with the sensor and store it in 6-D, with live plots",
             Self::Replay => "Run a taught path and check every location against ±ε",
             Self::Tools => "Sensor and laser tool definitions: view, edit, load, save",
+            Self::History => "Every accepted calibration of each tool over time, with its drift",
             Self::Log => "Every event and error, filterable, saved on request",
         }
     }
@@ -105,6 +111,7 @@ impl Panel {
             Self::Teach => "teach",
             Self::Replay => "replay",
             Self::Tools => "tools",
+            Self::History => "history",
             Self::Log => "log",
         }
     }
@@ -149,6 +156,8 @@ pub struct Panels {
     pub replay: replay::ReplayPanel,
     /// The tools panel.
     pub tools: tools::ToolsPanel,
+    /// The calibration history.
+    pub history: history::HistoryPanel,
     /// The log panel.
     pub log: log::LogPanel,
 }
@@ -160,12 +169,15 @@ impl Panels {
     pub fn new(list_ports: bool) -> Self {
         Self {
             connection: connection::ConnectionPanel::new(list_ports),
+            // Reading the data folder is looking at the machine, as listing ports is.
+            history: history::HistoryPanel::new(list_ports),
             ..Self::default()
         }
     }
 
     /// Show one panel in `ui`.
     pub fn ui(&mut self, panel: Panel, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        self.history.share(ui.ctx());
         match panel {
             Panel::Connection => self.connection.ui(ui, cx),
             Panel::Pendant => self.pendant.ui(ui, cx),
@@ -174,6 +186,7 @@ impl Panels {
             Panel::Teach => self.teach.ui(ui, cx),
             Panel::Replay => self.replay.ui(ui, cx, &self.teach),
             Panel::Tools => self.tools.ui(ui, cx),
+            Panel::History => self.history.ui(ui, cx),
             Panel::Log => self.log.ui(ui, cx),
         }
     }

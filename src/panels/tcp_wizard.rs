@@ -1001,7 +1001,16 @@ fn save_step(
             accept_row(ui, cx, v, accepted, todo, false);
             ui.add_space(6.0);
             let record = v.record(wizard::now_rfc3339(cx.live), wizard::cell_name(cx.live));
-            if wizard::record_and_save(ui, cx, "tcp-record", tool_name, &record, message) {
+            if wizard::record_and_save(
+                ui,
+                cx,
+                "tcp-record",
+                ToolKind::Sensor,
+                &v.calibrated,
+                tool_name,
+                &record,
+                message,
+            ) {
                 todo.push(Do::SaveDialog);
             }
         });

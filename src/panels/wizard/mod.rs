@@ -30,15 +30,32 @@ use reports::IterationRow;
 /// wizards: the tool name, the calibration record the file will carry, the
 /// save button (true when clicked: the panel opens its dialog), a link to
 /// the Tools panel, and how the last save went.
+#[allow(clippy::too_many_arguments)]
 pub fn record_and_save(
     ui: &mut Ui,
     cx: &mut PanelContext<'_>,
     id: &str,
+    kind: ToolKind,
+    calibrated: &[f64; 6],
     tool_name: &mut String,
     record: &CalibrationRecord,
     message: Option<&(Status, String)>,
 ) -> bool {
     let p = cx.palette;
+    // Before it is accepted: how it compares with the last calibration of
+    // this tool on this cell (flagged beyond 3σ combined).
+    if let Some(h) = super::history::shared(ui.ctx())
+        && let Some(prev) = h.last_before(kind, &record.cell, &record.date)
+    {
+        let d = crate::files::history::drift(calibrated, &record.sigma_um, prev);
+        let (status, text) = if d.flagged {
+            (Status::Fault, format!("DRIFT: {}", d.message(kind)))
+        } else {
+            (Status::Good, d.message(kind))
+        };
+        ui.label(RichText::new(text).strong().color(p.status(status)));
+        ui.add_space(4.0);
+    }
     ui.horizontal(|ui| {
         let label = muted(ui, &p, "Tool name");
         ui.add(egui::TextEdit::singleline(tool_name).desired_width(240.0))
@@ -106,6 +123,7 @@ pub fn save_tool_file(
     f.calibration = Some(record);
     match f.save(path) {
         Ok(()) => {
+            cx.act(Action::Archive(Box::new(f.clone())));
             let shown = path.display().to_string();
             *message = Some((Status::Good, format!("Saved {shown}")));
             *saved = Some(
