@@ -102,3 +102,39 @@ fn a_wizard_flags_the_drift_before_accepting() {
         "DRIFT: the sensor moved by 0.21 mm since 12 Dec 2026 (7.4σ combined) — check the mount",
     );
 }
+
+#[test]
+fn the_report_button_writes_the_report() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("report.html");
+    let live = LiveState::new(TimeSource::Fixed { start_unix_s: 0.0 });
+    let mut prefs = Preferences::default();
+    let mut dialogs = Dialogs::default();
+    dialogs.answer(seampilot::panels::wizard::REPORT_DIALOG, out.clone());
+    let mut name = String::from("sensor");
+    let mut h = Harness::new_ui(move |ui| {
+        let mut actions: Vec<Action> = Vec::new();
+        let mut cx = PanelContext {
+            live: &live,
+            prefs: &mut prefs,
+            palette: Palette::of(ThemeChoice::Light),
+            actions: &mut actions,
+            dialogs: &mut dialogs,
+        };
+        record_and_save(
+            ui,
+            &mut cx,
+            "record",
+            ToolKind::Sensor,
+            &[0.21, 0.0, 250.0, 0.0, 0.0, 0.0],
+            &mut name,
+            &record("2026-12-14T10:00:00Z"),
+            None,
+        );
+    });
+    h.run();
+    h.get_by_label("Report…");
+    h.get_by_label(&format!("report written: {}", out.display()));
+    let html = std::fs::read_to_string(&out).expect("the report");
+    assert!(html.contains("Calibration report — sensor TCP") && html.contains("0.2100"));
+}

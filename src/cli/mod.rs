@@ -9,6 +9,7 @@ mod fit_caustic;
 mod history;
 mod loc;
 mod monte_carlo;
+mod report;
 mod screenshots;
 mod sense;
 mod sim_device;
@@ -62,6 +63,8 @@ pub enum Command {
     FitCaustic(fit_caustic::FitCausticArgs),
     /// The archived calibrations of each tool, with their drift (data folder, `$SEAMPILOT_DATA`).
     History(history::HistoryArgs),
+    /// A printable HTML report of a calibration (a calibrated tool file or a history entry).
+    Report(report::ReportArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -100,5 +103,6 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Recover(a) => teach::run_recover(&a),
         Command::FitCaustic(a) => fit_caustic::run(&a),
         Command::History(a) => history::run(&a),
+        Command::Report(a) => report::run(&a),
     }
 }

@@ -6,6 +6,7 @@ pub mod history;
 pub mod import;
 pub mod output;
 pub mod path;
+pub mod report;
 pub mod tool;
 
 use std::time::{SystemTime, UNIX_EPOCH};

@@ -15,6 +15,7 @@ use egui::{
 
 use super::PanelContext;
 use crate::app::actions::Action;
+use crate::app::dialogs::{DialogKind, DialogSpec};
 use crate::app::live::{LiveState, ProcedureRun};
 use crate::app::theme::{Palette, Status};
 use crate::app::widgets::{card_sized, muted, num};
@@ -88,14 +89,78 @@ pub fn record_and_save(
             )
             .on_hover_text("Choose where to write the *.tool.json file")
             .clicked();
+        let report = ui
+            .add_enabled(!cx.dialogs.is_open(), egui::Button::new("Report…"))
+            .on_hover_text("Write a printable report of this calibration (HTML, A4)");
+        if report.clicked() {
+            let ctx = ui.ctx().clone();
+            cx.dialogs.request(
+                &ctx,
+                REPORT_DIALOG,
+                DialogSpec {
+                    title: "Save the calibration report".into(),
+                    kind: DialogKind::Save {
+                        file_name: "calibration-report.html".into(),
+                    },
+                    filters: vec![("HTML".into(), vec!["html".into()])],
+                },
+            );
+        }
         if ui.link("Open the Tools panel").clicked() {
             cx.act(Action::Show(super::Panel::Tools));
         }
     });
+    if let Some(path) = cx.dialogs.take(REPORT_DIALOG) {
+        let outcome = write_report(ui.ctx(), &path, kind, calibrated, tool_name, record);
+        let (level, text) = match &outcome {
+            Ok(()) => (Level::Info, format!("report written: {}", path.display())),
+            Err(e) => (Level::Error, e.clone()),
+        };
+        cx.act(Action::Note(level, text.clone()));
+        ui.data_mut(|d| d.insert_temp(egui::Id::unique(REPORT_DIALOG), text));
+    }
+    if let Some(text) = ui.data(|d| d.get_temp::<String>(egui::Id::unique(REPORT_DIALOG))) {
+        ui.label(RichText::new(text).color(p.status(Status::Info)));
+    }
     if let Some((status, m)) = message {
         ui.label(RichText::new(m).color(p.status(*status)));
     }
     save
+}
+
+/// The dialog purpose of the wizards' "Report…" button.
+pub const REPORT_DIALOG: &str = "wizard-report";
+
+/// Write the report of a calibration not yet archived (its run's raw data is
+/// not in the view; the history comes from what the panels share).
+fn write_report(
+    ctx: &egui::Context,
+    path: &std::path::Path,
+    kind: ToolKind,
+    calibrated: &[f64; 6],
+    name: &str,
+    record: &CalibrationRecord,
+) -> Result<(), String> {
+    let mut f = ToolFile::new(
+        if name.trim().is_empty() {
+            "calibrated tool"
+        } else {
+            name.trim()
+        },
+        Some(kind),
+        &Location::from_array(*calibrated),
+    );
+    f.trans = *calibrated;
+    f.calibration = Some(record.clone());
+    let entry = crate::files::history::HistoryEntry::of(&f, serde_json::Value::Null)
+        .ok_or_else(|| "no calibration to report on".to_owned())?;
+    let shared = super::history::shared(ctx).unwrap_or_default();
+    let same: Vec<_> = shared
+        .of_kind(Some(kind))
+        .filter(|e| e.calibration.cell == record.cell)
+        .collect();
+    let html = crate::files::report::report_html(&entry, &same);
+    crate::files::output::write_atomic(path, html.as_bytes()).map_err(|e| e.to_string())
 }
 
 /// Write a calibrated tool as a tool file with its calibration record
