@@ -3,6 +3,7 @@
 
 #![allow(missing_docs)] // criterion's macros generate undocumented items
 
+use std::fmt::Write as _;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -16,14 +17,15 @@ fn many(format: Format) -> String {
     let mut s = String::new();
     for i in 0..N {
         let x = f64::from(i) / 1000.0;
-        s.push_str(&match format {
-            Format::Vplus => format!("SET t{i} = TRANS({x},0,100,0,0,0)\n"),
-            Format::Krl => format!("TOOL_DATA[{i}]={{X {x},Y 0,Z 100,A 0,B 0,C 0}}\n"),
-            Format::Rapid => format!(
-                "PERS tooldata t{i}:=[TRUE,[[{x},0,100],[1,0,0,0]],[1,[0,0,1],[1,0,0,0],0,0,0]];\n"
+        let _ = match format {
+            Format::Vplus => writeln!(s, "SET t{i} = TRANS({x},0,100,0,0,0)"),
+            Format::Krl => writeln!(s, "TOOL_DATA[{i}]={{X {x},Y 0,Z 100,A 0,B 0,C 0}}"),
+            Format::Rapid => writeln!(
+                s,
+                "PERS tooldata t{i}:=[TRUE,[[{x},0,100],[1,0,0,0]],[1,[0,0,1],[1,0,0,0],0,0,0]];"
             ),
-            _ => format!("set_tcp(p[{},0,0.1,0,0,0])\n", x / 1000.0),
-        });
+            _ => writeln!(s, "set_tcp(p[{},0,0.1,0,0,0])", x / 1000.0),
+        };
     }
     s
 }

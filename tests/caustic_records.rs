@@ -3,6 +3,7 @@
 //! caustics a focus calibration keeps in its record — measured and fitted
 //! planes, the fit per axis.
 
+use std::fmt::Write as _;
 use std::process::Command;
 
 use serde_json::Value;
@@ -45,7 +46,7 @@ fn fit_caustic_on_a_round_beam() {
     let mut csv = String::from("# measured elsewhere\nz_mm,d_um\n");
     for i in 0..17 {
         let z = 12.5 - 7.5 + 15.0 * f64::from(i) / 16.0;
-        csv.push_str(&format!("{z},{}\n", hyperbola(300.0, 2.5, 12.5, z)));
+        let _ = writeln!(csv, "{z},{}", hyperbola(300.0, 2.5, 12.5, z));
     }
     let f = dir.path().join("c.csv");
     std::fs::write(&f, csv).expect("writes");
@@ -79,11 +80,12 @@ fn fit_caustic_per_axis_shows_astigmatism() {
     let mut csv = String::from("z_mm;dx_um;dy_um\n");
     for i in 0..21 {
         let z = 2.0 + 16.0 * f64::from(i) / 20.0;
-        csv.push_str(&format!(
-            "{z};{};{}\n",
+        let _ = writeln!(
+            csv,
+            "{z};{};{}",
             hyperbola(300.0, 2.5, 10.4, z),
             hyperbola(340.0, 3.2, 9.8, z)
-        ));
+        );
     }
     let f = dir.path().join("astig.csv");
     std::fs::write(&f, csv).expect("writes");

@@ -155,5 +155,12 @@ fn a_saved_calibration_is_archived_with_its_raw_report() {
         "the raw report"
     );
     let saved = ToolFile::load(&dir.path().join("s6.tool.json")).expect("loads");
-    assert_eq!(saved.trans, e.trans);
+    // The same numbers through the same JSON writer: equal to the bit.
+    assert!(
+        saved
+            .trans
+            .iter()
+            .zip(&e.trans)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
 }

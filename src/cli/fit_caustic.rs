@@ -5,6 +5,7 @@
 //! comments; `,`, `;` or tabs separate the fields. The beam is taken to meet
 //! the planes square (no oblique stretch), the diameters as D4σ.
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
@@ -204,13 +205,14 @@ pub fn run(args: &FitCausticArgs) -> anyhow::Result<()> {
     if let Some(a) = axes {
         out.push_str(&line("x", &a.x));
         out.push_str(&line("y", &a.y));
-        out.push_str(&format!(
-            "  astigmatism z0x − z0y = {:+.4} mm\n",
+        let _ = writeln!(
+            out,
+            "  astigmatism z0x − z0y = {:+.4} mm",
             a.astigmatism_mm()
-        ));
+        );
     }
     for n in notes {
-        out.push_str(&format!("  note: {n}\n"));
+        let _ = writeln!(out, "  note: {n}");
     }
     print!("{out}");
     Ok(())

@@ -59,7 +59,7 @@ pub enum Command {
     Replay(teach::ReplayArgs),
     /// Recover a path from the journal of an interrupted teach.
     Recover(teach::RecoverArgs),
-    /// ISO 11146 fit of a caustic measured elsewhere (CSV: z_mm, d_um or dx_um, dy_um).
+    /// ISO 11146 fit of a caustic measured elsewhere (CSV: `z_mm`, `d_um` or `dx_um`, `dy_um`).
     FitCaustic(fit_caustic::FitCausticArgs),
     /// The archived calibrations of each tool, with their drift (data folder, `$SEAMPILOT_DATA`).
     History(history::HistoryArgs),

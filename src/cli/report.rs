@@ -52,7 +52,13 @@ pub fn load(record: &std::path::Path) -> anyhow::Result<(HistoryEntry, Vec<Histo
         // The archived entry of the same calibration carries the raw data.
         history
             .of_kind(tool.kind)
-            .find(|e| e.calibration.date == c.date && e.trans == tool.trans)
+            .find(|e| {
+                e.calibration.date == c.date
+                    && e.trans
+                        .iter()
+                        .zip(&tool.trans)
+                        .all(|(a, b)| (a - b).abs() < 1e-9)
+            })
             .cloned()
             .or_else(|| HistoryEntry::of(&tool, serde_json::Value::Null))
             .with_context(|| format!("not a calibrated tool file: {shown}"))?

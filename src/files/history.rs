@@ -208,9 +208,9 @@ pub struct Drift {
     pub since: String,
     /// new − previous translation along the previous tool's x, y, z (µm).
     pub delta_um: [f64; 3],
-    /// √(σ_new² + σ_previous²) per axis (µm).
+    /// `√(σ_new² + σ_previous²)` per axis (µm).
     pub combined_sigma_um: [f64; 3],
-    /// The largest |Δ| / σ_combined over the axes.
+    /// The largest `|Δ| / σ_combined` over the axes.
     pub sigmas: f64,
     /// |Δ| (mm).
     pub distance_mm: f64,

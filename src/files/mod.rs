@@ -167,13 +167,11 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
             return Err(invalid(None, format!("not JSON: {e}")));
         }
     };
-    if non_finite {
-        if let Some((field, token)) = find_non_finite(&head, String::new()) {
-            return Err(invalid(
-                (!field.is_empty()).then_some(field),
-                format!("`{token}` is not a finite number (JSON has no NaN or infinity)"),
-            ));
-        }
+    if non_finite && let Some((field, token)) = find_non_finite(&head, String::new()) {
+        return Err(invalid(
+            (!field.is_empty()).then_some(field),
+            format!("`{token}` is not a finite number (JSON has no NaN or infinity)"),
+        ));
     }
     match head.get("schema").and_then(serde_json::Value::as_str) {
         Some(s) if s == schema => {}
@@ -209,7 +207,7 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
     }
     // Orientations an export carried beside `trans` (`--rotation`): checked, then dropped.
     let mut head = head;
-    let stripped = strip_derived_rotations(&mut head, String::new())
+    let stripped = strip_derived_rotations(&mut head, "")
         .map_err(|(field, message)| invalid(Some(field), message))?;
     let restated;
     let text = if stripped {
@@ -233,10 +231,7 @@ const DERIVED_ROTATION_TOLERANCE: f64 = 1e-9;
 /// Check and remove the `rotation_matrix` / `quaternion_wxyz` that JSON
 /// exports with `--rotation` put beside a `trans` or `location`; whether any
 /// was there. The error names the field and says by how much it disagrees.
-fn strip_derived_rotations(
-    v: &mut serde_json::Value,
-    at: String,
-) -> Result<bool, (String, String)> {
+fn strip_derived_rotations(v: &mut serde_json::Value, at: &str) -> Result<bool, (String, String)> {
     use serde_json::Value;
     let mut any = false;
     match v {
@@ -297,12 +292,12 @@ fn strip_derived_rotations(
                 } else {
                     format!("{at}.{k}")
                 };
-                any |= strip_derived_rotations(child, field)?;
+                any |= strip_derived_rotations(child, &field)?;
             }
         }
         Value::Array(items) => {
             for (i, child) in items.iter_mut().enumerate() {
-                any |= strip_derived_rotations(child, format!("{at}[{i}]"))?;
+                any |= strip_derived_rotations(child, &format!("{at}[{i}]"))?;
             }
         }
         _ => {}

@@ -290,15 +290,14 @@ pub fn report_html(entry: &HistoryEntry, history: &[&HistoryEntry]) -> String {
             format!("{:.1}", c.sigma_um[2])
         ]),
     );
-    if let Some(e) = entry
+    if let Some([ex, ey, ez]) = entry
         .raw
         .get("error_um")
         .and_then(|v| serde_json::from_value::<[f64; 3]>(v.clone()).ok())
     {
         let _ = write!(
             b,
-            "<p class=\"note\">Against the simulator's true tool: error {:.1}, {:.1}, {:.1} µm (flange axes).</p>",
-            e[0], e[1], e[2]
+            "<p class=\"note\">Against the simulator's true tool: error {ex:.1}, {ey:.1}, {ez:.1} µm (flange axes).</p>"
         );
     }
     b.push_str("</section>");
@@ -312,9 +311,9 @@ pub fn report_html(entry: &HistoryEntry, history: &[&HistoryEntry]) -> String {
     b.push_str(
         "<section><h2>Sign-off</h2><table class=\"sign\"><tr><td>Checked by <span class=\"line\"></span></td><td>Date <span class=\"line\"></span></td></tr><tr><td>Signature <span class=\"line\"></span></td><td></td></tr></table></section>",
     );
-    let _ = write!(
+    let _ = writeln!(
         b,
-        "<p class=\"note\">seampilot {} — every number above is from the calibration record; the plots are drawn from the same data.</p></body></html>\n",
+        "<p class=\"note\">seampilot {} — every number above is from the calibration record; the plots are drawn from the same data.</p></body></html>",
         env!("CARGO_PKG_VERSION")
     );
     b
@@ -458,7 +457,7 @@ fn caustics(b: &mut String, entry: &HistoryEntry) {
 /// The tool's components over time with ±2σ, and the drift table.
 fn history_section(b: &mut String, entry: &HistoryEntry, history: &[&HistoryEntry]) {
     let mut all: Vec<&HistoryEntry> = history.to_vec();
-    if !all.iter().any(|e| *e == entry) {
+    if !all.contains(&entry) {
         all.push(entry);
         all.sort_by(|a, b| a.calibration.date.cmp(&b.calibration.date));
     }

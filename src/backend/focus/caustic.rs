@@ -115,7 +115,7 @@ pub struct CausticFit {
     pub within_rayleigh: usize,
     /// χ² of the fit with its degrees of freedom.
     pub chi2: f64,
-    /// Divergence along the scan Θ_s = √C (mrad = µm per mm): with s0 and
+    /// Divergence along the scan `Θ_s = √C` (mrad = µm per mm): with s0 and
     /// d0 it gives the fitted diameter at any scan position.
     #[serde(default)]
     pub theta_scan_mrad: f64,

@@ -534,34 +534,6 @@ pub(crate) fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn formats_parse_by_name() {
-        for f in Format::all() {
-            assert_eq!(f.name().parse::<Format>(), Ok(*f));
-        }
-        assert_eq!("V+".parse::<Format>(), Ok(Format::Vplus));
-        assert!("gcode".parse::<Format>().is_err());
-    }
-
-    #[test]
-    fn helpers() {
-        assert_eq!(fixed(-0.0001, 3), "0.000");
-        assert_eq!(fixed(-0.0006, 3), "-0.001");
-        assert_eq!(
-            identifier("sensor calibrated 2026-12-13", "t", 32),
-            "sensor_calibrated_2026_12_13"
-        );
-        assert_eq!(identifier("2nd tool", "t", 5), "t2nd");
-        assert_eq!(identifier("", "t", 5), "t");
-        assert_eq!(wrap("abc defg hi", 7), vec!["abc", "defg hi"]);
-        assert_eq!(wrap("abcdefghij", 4), vec!["abcd", "efgh", "ij"]);
-    }
-}
-
 impl RotationColumns {
     /// The column names (CSV) of this form, after `x_mm, y_mm, z_mm`.
     #[must_use]
@@ -600,5 +572,33 @@ impl RotationColumns {
                 "qw, qx, qy, qz: unit quaternion, scalar first, qw >= 0; mm; not rounded"
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_parse_by_name() {
+        for f in Format::all() {
+            assert_eq!(f.name().parse::<Format>(), Ok(*f));
+        }
+        assert_eq!("V+".parse::<Format>(), Ok(Format::Vplus));
+        assert!("gcode".parse::<Format>().is_err());
+    }
+
+    #[test]
+    fn helpers() {
+        assert_eq!(fixed(-0.0001, 3), "0.000");
+        assert_eq!(fixed(-0.0006, 3), "-0.001");
+        assert_eq!(
+            identifier("sensor calibrated 2026-12-13", "t", 32),
+            "sensor_calibrated_2026_12_13"
+        );
+        assert_eq!(identifier("2nd tool", "t", 5), "t2nd");
+        assert_eq!(identifier("", "t", 5), "t");
+        assert_eq!(wrap("abc defg hi", 7), vec!["abc", "defg hi"]);
+        assert_eq!(wrap("abcdefghij", 4), vec!["abcd", "efgh", "ij"]);
     }
 }
