@@ -175,10 +175,13 @@ impl History {
                 Err(m) => h.problems.push(m),
             }
         }
+        // By date; within one second in the order archived (`x.json`, then
+        // `x-2.json`, `x-3.json`, ... `x-10.json`: shorter names first).
         h.entries.sort_by(|a, b| {
             a.1.calibration
                 .date
                 .cmp(&b.1.calibration.date)
+                .then(a.0.as_os_str().len().cmp(&b.0.as_os_str().len()))
                 .then(a.0.cmp(&b.0))
         });
         h
