@@ -86,7 +86,7 @@ fn position_values(index: &str, line: usize, body: &str) -> Result<[f64; 6], Imp
             return Err(syntax(line, format!("P[{index}]: {key} is given twice")));
         }
         let value = value.trim().trim_end_matches("mm").trim_end_matches("deg");
-        let what = format!("P[{index}] {key}");
+        let what = || format!("P[{index}] {key}");
         v[i] = Some(if i < 3 {
             offset_number(value, line, &what)?
         } else {

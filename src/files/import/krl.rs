@@ -48,8 +48,7 @@ pub(super) fn scan(text: &str) -> Result<Scan, ImportError> {
         let (body, end) = bracketed(&clean, open, line)?;
         at = end;
         let before = clean[lines.start_of(open)..open].trim();
-        let upper = before.to_ascii_uppercase();
-        if MOTIONS.iter().any(|m| upper.ends_with(m)) {
+        if MOTIONS.iter().any(|m| ends_with_ignore_case(before, m)) {
             continue; // a motion target, not a tool
         }
         let (typed, fields) = split_type(body);
@@ -77,7 +76,7 @@ pub(super) fn scan(text: &str) -> Result<Scan, ImportError> {
             line,
             location: loc,
         };
-        if label.to_ascii_uppercase().contains("TOOL") {
+        if contains_ignore_case(&label, "TOOL") {
             scan.tools.push(found);
         } else {
             frames.push(found);
@@ -96,6 +95,19 @@ pub(super) fn scan(text: &str) -> Result<Scan, ImportError> {
     }
     scan.tools = found;
     Ok(scan)
+}
+
+fn ends_with_ignore_case(s: &str, tail: &str) -> bool {
+    s.len()
+        .checked_sub(tail.len())
+        .and_then(|i| s.get(i..))
+        .is_some_and(|t| t.eq_ignore_ascii_case(tail))
+}
+
+fn contains_ignore_case(s: &str, needle: &str) -> bool {
+    s.as_bytes()
+        .windows(needle.len())
+        .any(|w| w.eq_ignore_ascii_case(needle.as_bytes()))
 }
 
 /// `$TOOL=tcp1`, `TOOL_DATA[2]=$NULLFRAME`: a tool set from a frame by name.
@@ -199,8 +211,8 @@ fn frame(body: &str, line: usize, label: &str) -> Result<Option<[f64; 6]>, Impor
             }
         };
         previous = item;
-        let upper = key.to_ascii_uppercase();
-        let Some(i) = COMPONENTS.iter().position(|c| *c == upper) else {
+        let Some(i) = COMPONENTS.iter().position(|c| c.eq_ignore_ascii_case(key)) else {
+            let upper = key.to_ascii_uppercase();
             if matches!(upper.as_str(), "S" | "T")
                 || (upper.len() == 2
                     && upper.starts_with('E')
@@ -210,6 +222,7 @@ fn frame(body: &str, line: usize, label: &str) -> Result<Option<[f64; 6]>, Impor
             }
             return Ok(None);
         };
+        let upper = COMPONENTS[i];
         if v[i].is_some() {
             return Err(syntax(
                 line,
@@ -218,7 +231,7 @@ fn frame(body: &str, line: usize, label: &str) -> Result<Option<[f64; 6]>, Impor
                 ),
             ));
         }
-        let what = format!("{label} {upper}");
+        let what = || format!("{label} {upper}");
         v[i] = Some(if i < 3 {
             offset_number(text, line, &what)?
         } else {

@@ -219,14 +219,39 @@ pub(super) fn angle_deg(v: f64, line: usize, what: &str) -> Result<f64, ImportEr
     Ok(v)
 }
 
-/// A number that must be a tool offset (mm).
-pub(super) fn offset_number(s: &str, line: usize, what: &str) -> Result<f64, ImportError> {
-    offset_mm(number(s, line, what)?, line, what)
+/// A number that must be a tool offset (mm); `what` names it, made only
+/// for a message (100 000 definitions must not pay for six names each).
+pub(super) fn offset_number(
+    s: &str,
+    line: usize,
+    what: impl Fn() -> String,
+) -> Result<f64, ImportError> {
+    match fast(s) {
+        Some(v) if v.abs() <= MAX_TOOL_OFFSET_MM => Ok(v),
+        _ => offset_mm(number(s, line, &what())?, line, &what()),
+    }
 }
 
-/// A number that must be an angle (deg).
-pub(super) fn angle_number(s: &str, line: usize, what: &str) -> Result<f64, ImportError> {
-    angle_deg(number(s, line, what)?, line, what)
+/// A number that must be an angle (deg); `what` as for [`offset_number`].
+pub(super) fn angle_number(
+    s: &str,
+    line: usize,
+    what: impl Fn() -> String,
+) -> Result<f64, ImportError> {
+    match fast(s) {
+        Some(v) if v.abs() <= MAX_ANGLE_DEG => Ok(v),
+        _ => angle_deg(number(s, line, &what())?, line, &what()),
+    }
+}
+
+/// The common case of [`number`] without its checks' allocations: a plain
+/// finite number with no comma.
+fn fast(s: &str) -> Option<f64> {
+    let t = s.trim();
+    if t.contains(',') {
+        return None;
+    }
+    t.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
 /// A hint for a list with more values than it should have.

@@ -137,7 +137,7 @@ pub(super) fn scan(text: &str) -> Result<Scan, ImportError> {
                         ),
                     )
                 })?;
-                let what = format!("{label} {k}");
+                let what = || format!("{label} {k}");
                 *slot = if i < 3 {
                     offset_number(s, vline, &what)?
                 } else {
