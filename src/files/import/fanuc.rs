@@ -88,9 +88,9 @@ fn position_values(index: &str, line: usize, body: &str) -> Result<[f64; 6], Imp
         let value = value.trim().trim_end_matches("mm").trim_end_matches("deg");
         let what = || format!("P[{index}] {key}");
         v[i] = Some(if i < 3 {
-            offset_number(value, line, &what)?
+            offset_number(value, line, what)?
         } else {
-            angle_number(value, line, &what)?
+            angle_number(value, line, what)?
         });
     }
     let mut out = [0.0; 6];

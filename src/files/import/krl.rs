@@ -233,9 +233,9 @@ fn frame(body: &str, line: usize, label: &str) -> Result<Option<[f64; 6]>, Impor
         }
         let what = || format!("{label} {upper}");
         v[i] = Some(if i < 3 {
-            offset_number(text, line, &what)?
+            offset_number(text, line, what)?
         } else {
-            angle_number(text, line, &what)?
+            angle_number(text, line, what)?
         });
     }
     if v.iter().all(Option::is_none) {

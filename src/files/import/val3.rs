@@ -139,9 +139,9 @@ pub(super) fn scan(text: &str) -> Result<Scan, ImportError> {
                 })?;
                 let what = || format!("{label} {k}");
                 *slot = if i < 3 {
-                    offset_number(s, vline, &what)?
+                    offset_number(s, vline, what)?
                 } else {
-                    angle_number(s, vline, &what)?
+                    angle_number(s, vline, what)?
                 };
             }
             scan.tools.push(FoundTool {
