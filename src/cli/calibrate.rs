@@ -28,7 +28,7 @@ use crate::backend::{Cell, ToolKind};
 use crate::cli::common::{Answer, Session};
 use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::output::OutputTarget;
-use crate::files::tool::{CalibrationRecord, ToolFile};
+use crate::files::tool::{CalibrationRecord, CausticRecord, ToolFile};
 use crate::geometry::Location;
 use crate::sim::{Scenario, SimCell, TimeMode};
 
@@ -272,8 +272,15 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
             date: crate::files::now_rfc3339(),
             assumed: report.assumed_tool,
             cell: cell_name(&session.mode),
+            caustics: Vec::new(),
         };
-        save_tool(out, ToolKind::Sensor, report.calibrated_tool, record)?;
+        save_tool(
+            out,
+            ToolKind::Sensor,
+            report.calibrated_tool,
+            record,
+            serde_json::to_value(&report)?,
+        )?;
     }
     if a.json {
         outln!("{}", serde_json::to_string(&report)?)?;
@@ -308,12 +315,15 @@ fn output_target(
     Ok(Some(cell.output(out, force, &inputs)?))
 }
 
-/// Write a calibrated tool as a tool file with its calibration record.
+/// Save the calibrated tool (the calibration is accepted) and archive it in
+/// the calibration history with the run's report; the drift from the
+/// previous calibration goes to stderr.
 fn save_tool(
     out: &OutputTarget,
     kind: ToolKind,
     trans: [f64; 6],
     record: CalibrationRecord,
+    report: serde_json::Value,
 ) -> anyhow::Result<()> {
     let name = match kind {
         ToolKind::Sensor => "sensor (calibrated)",
@@ -324,6 +334,10 @@ fn save_tool(
     f.calibration = Some(record);
     out.check()?;
     f.save(out.path())?;
+    if let Some((_, Some(d))) = crate::files::history::archive_tool(&f, report)? {
+        let mark = if d.flagged { "DRIFT: " } else { "" };
+        eprintln!("{mark}{}", d.message(kind));
+    }
     Ok(())
 }
 
@@ -692,8 +706,15 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             date: crate::files::now_rfc3339(),
             assumed: report.assumed_tool,
             cell: cell_name(&session.mode),
+            caustics: report.caustics.iter().map(CausticRecord::of).collect(),
         };
-        save_tool(out, ToolKind::Laser, report.calibrated_tool, record)?;
+        save_tool(
+            out,
+            ToolKind::Laser,
+            report.calibrated_tool,
+            record,
+            serde_json::to_value(&report)?,
+        )?;
     }
     if a.json {
         outln!("{}", serde_json::to_string(&report)?)?;

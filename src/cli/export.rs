@@ -8,7 +8,10 @@ use anyhow::{Context, anyhow, bail};
 use clap::Args;
 
 use crate::backend::cell::ToolKind;
-use crate::files::export::{ExportOptions, Format, ToolLoad, export_path_with, export_tool_with};
+use crate::files::declared_schema;
+use crate::files::export::{
+    ExportOptions, Format, RotationColumns, ToolLoad, export_path_with, export_tool_with,
+};
 use crate::files::import::{choose, import_tools};
 use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::output::OutputTarget;
@@ -64,6 +67,9 @@ pub struct ExportArgs {
         requires = "mass_kg"
     )]
     pub cog_mm: Option<Vec<f64>>,
+    /// Orientations in CSV and JSON: zyz (V+ yaw, pitch, roll), matrix or quaternion.
+    #[arg(long, default_value = "zyz")]
+    pub rotation: RotationColumns,
 }
 
 /// Arguments of `seampilot import`.
@@ -93,6 +99,9 @@ pub struct ImportArgs {
 
 /// The `schema` field of a JSON file, with errors that name the file.
 fn schema_of(text: &str, shown: &str) -> anyhow::Result<String> {
+    if let Some(s) = declared_schema(text) {
+        return Ok(s);
+    }
     let v: serde_json::Value =
         serde_json::from_str(text).with_context(|| format!("not a JSON file: {shown}"))?;
     v.get("schema")
@@ -131,6 +140,7 @@ fn options(args: &ExportArgs) -> anyhow::Result<ExportOptions> {
         speed_mm_s: args.speed_mm_s,
         program_name: args.program_name.clone().or(stem),
         load,
+        rotation: args.rotation,
     })
 }
 
@@ -151,6 +161,12 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
     let text = read_text_limited(&args.input, MAX_INPUT_BYTES)
         .with_context(|| format!("reading failed: {shown}"))?;
     let schema = schema_of(&text, &shown)?;
+    if args.rotation != RotationColumns::Zyz && !matches!(args.format, Format::Json | Format::Csv) {
+        bail!(
+            "--rotation is for csv and json; {} writes its controller's own convention (docs/files.md)",
+            args.format.name()
+        );
+    }
     let opts = options(args)?;
     let (what, out) = if schema == TOOL_SCHEMA {
         // The text already read: a FIFO or a device would not give it twice.
@@ -206,10 +222,12 @@ pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
         }
         (t.name.clone(), 1, t)
     } else {
-        let found =
-            import_tools(&text, args.format).with_context(|| format!("importing {shown}"))?;
-        let chosen = choose(&found, args.select.as_deref())
-            .with_context(|| format!("importing {shown} (pick one with --select LABEL)"))?;
+        // The file last, as every message of seampilot puts it.
+        let found = import_tools(&text, args.format)
+            .map_err(|e| anyhow!("cannot import a tool: {e}: {shown}"))?;
+        let chosen = choose(&found, args.select.as_deref()).map_err(|e| {
+            anyhow!("cannot import a tool: {e} (pick one with --select LABEL): {shown}")
+        })?;
         let name = args
             .name
             .clone()

@@ -23,10 +23,13 @@ macro_rules! out {
 pub mod calibrate;
 pub mod common;
 mod export;
+mod fit_caustic;
+mod history;
 mod loc;
 mod monte_carlo;
 pub mod progress;
 mod reliability;
+mod report;
 mod screenshots;
 mod sense;
 mod sim_device;
@@ -84,6 +87,12 @@ pub enum Command {
     /// Run this binary against hostile input and conditions and judge every
     /// case (`docs/reliability.md`).
     Reliability(reliability::ReliabilityArgs),
+    /// ISO 11146 fit of a caustic measured elsewhere (CSV: `z_mm`, `d_um` or `dx_um`, `dy_um`).
+    FitCaustic(fit_caustic::FitCausticArgs),
+    /// The archived calibrations of each tool, with their drift (data folder, `$SEAMPILOT_DATA`).
+    History(history::HistoryArgs),
+    /// A printable HTML report of a calibration (a calibrated tool file or a history entry).
+    Report(report::ReportArgs),
 }
 
 /// Parse the command line and run it. `gui` opens the application when no
@@ -185,6 +194,9 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Recover(a) => teach::run_recover(&a),
         Command::WorkspaceSweep(a) => sweep::run(&a),
         Command::Reliability(a) => reliability::run(&a),
+        Command::FitCaustic(a) => fit_caustic::run(&a),
+        Command::History(a) => history::run(&a),
+        Command::Report(a) => report::run(&a),
     }
 }
 

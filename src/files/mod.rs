@@ -2,10 +2,12 @@
 //! and the exporters/importers for controller languages.
 
 pub mod export;
+pub mod history;
 pub mod import;
 pub mod input;
 pub mod output;
 pub mod path;
+pub mod report;
 pub mod tool;
 
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -140,21 +142,53 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
         field,
         message,
     };
+    // JSON has no NaN or infinity, yet other programs write them (`NaN`,
+    // `Infinity`, `1e999`): quoted, they parse, and the field can be named.
+    let (text, non_finite) = quote_non_finite(text);
+    let text = text.as_ref();
     // Schema and version first, so an old or foreign file gets the right message.
-    let head: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| invalid(None, format!("not JSON: {e}")))?;
+    let head: serde_json::Value = match serde_json::from_str(text) {
+        Ok(v) => v,
+        Err(e) => {
+            // A JSON-lines file (a teach journal) says what it is on its first line.
+            let first: Option<serde_json::Value> = text
+                .lines()
+                .next()
+                .and_then(|l| serde_json::from_str(l).ok());
+            if let Some(found) = first
+                .as_ref()
+                .and_then(|v| v.get("schema"))
+                .and_then(serde_json::Value::as_str)
+                .filter(|s| *s != schema)
+            {
+                return Err(invalid(
+                    Some("schema".into()),
+                    wrong_kind(found, schema, what),
+                ));
+            }
+            return Err(invalid(None, format!("not JSON: {e}")));
+        }
+    };
+    if non_finite && let Some((field, token)) = find_non_finite(&head, String::new()) {
+        return Err(invalid(
+            (!field.is_empty()).then_some(field),
+            format!("`{token}` is not a finite number (JSON has no NaN or infinity)"),
+        ));
+    }
     match head.get("schema").and_then(serde_json::Value::as_str) {
         Some(s) if s == schema => {}
         Some(s) => {
-            return Err(invalid(
-                Some("schema".into()),
-                format!("expected \"{schema}\", found \"{s}\""),
-            ));
+            return Err(invalid(Some("schema".into()), wrong_kind(s, schema, what)));
         }
         None => {
+            let hint = if head.is_object() {
+                " — a JSON file without one is a report a command printed (`--json`), not a file to load"
+            } else {
+                ""
+            };
             return Err(invalid(
                 Some("schema".into()),
-                format!("missing (expected \"{schema}\")"),
+                format!("missing (expected \"{schema}\"){hint}"),
             ));
         }
     }
@@ -173,11 +207,211 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(
             ));
         }
     }
+    // Orientations an export carried beside `trans` (`--rotation`): checked, then dropped.
+    let mut head = head;
+    let stripped = strip_derived_rotations(&mut head, "")
+        .map_err(|(field, message)| invalid(Some(field), message))?;
+    let restated;
+    let text = if stripped {
+        restated = head.to_string();
+        restated.as_str()
+    } else {
+        text
+    };
     let de = &mut serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let field = e.path().to_string();
         invalid((field != ".").then_some(field), e.inner().to_string())
     })
+}
+
+/// How far a carried `rotation_matrix` or `quaternion_wxyz` may differ from
+/// the rotation of its `trans` (per entry; a quaternion and its negative are
+/// the same rotation).
+const DERIVED_ROTATION_TOLERANCE: f64 = 1e-9;
+
+/// Check and remove the `rotation_matrix` / `quaternion_wxyz` that JSON
+/// exports with `--rotation` put beside a `trans` or `location`; whether any
+/// was there. The error names the field and says by how much it disagrees.
+fn strip_derived_rotations(v: &mut serde_json::Value, at: &str) -> Result<bool, (String, String)> {
+    use serde_json::Value;
+    let mut any = false;
+    match v {
+        Value::Object(map) => {
+            for (key, form) in [
+                ("rotation_matrix", export::RotationColumns::Matrix),
+                ("quaternion_wxyz", export::RotationColumns::Quaternion),
+            ] {
+                let Some(carried) = map.remove(key) else {
+                    continue;
+                };
+                any = true;
+                let field = if at.is_empty() {
+                    key.to_owned()
+                } else {
+                    format!("{at}.{key}")
+                };
+                let sibling = map.get("trans").or_else(|| map.get("location"));
+                let trans: Option<[f64; 6]> =
+                    sibling.and_then(|t| serde_json::from_value(t.clone()).ok());
+                let Some(trans) = trans else {
+                    return Err((
+                        field,
+                        "only beside a `trans` or `location` of six numbers".into(),
+                    ));
+                };
+                let want = form.values(&trans);
+                let got: Vec<f64> = match form {
+                    export::RotationColumns::Matrix => {
+                        serde_json::from_value::<[[f64; 3]; 3]>(carried).map(|m| m.concat())
+                    }
+                    _ => serde_json::from_value::<[f64; 4]>(carried).map(|q| q.to_vec()),
+                }
+                .map_err(|e| (field.clone(), e.to_string()))?;
+                let diff = |sign: f64| {
+                    got.iter()
+                        .zip(&want)
+                        .map(|(g, w)| (g - sign * w).abs())
+                        .fold(0.0, f64::max)
+                };
+                let off = if form == export::RotationColumns::Quaternion {
+                    diff(1.0).min(diff(-1.0))
+                } else {
+                    diff(1.0)
+                };
+                if !(off <= DERIVED_ROTATION_TOLERANCE) {
+                    return Err((
+                        field,
+                        format!(
+                            "disagrees with the `trans` beside it (by {off:.3e}); edit `trans`, the orientation seampilot uses, and drop this"
+                        ),
+                    ));
+                }
+            }
+            for (k, child) in map.iter_mut() {
+                let field = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                any |= strip_derived_rotations(child, &field)?;
+            }
+        }
+        Value::Array(items) => {
+            for (i, child) in items.iter_mut().enumerate() {
+                any |= strip_derived_rotations(child, &format!("{at}[{i}]"))?;
+            }
+        }
+        _ => {}
+    }
+    Ok(any)
+}
+
+/// The `schema` a seampilot JSON file declares, if it has one. Numbers JSON
+/// cannot hold (`NaN`, `1e999`) do not hide it, so the loader can then name
+/// the field they are in.
+#[must_use]
+pub fn declared_schema(text: &str) -> Option<String> {
+    let (text, _) = quote_non_finite(text);
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v.get("schema")?.as_str().map(str::to_owned)
+}
+
+/// What a file of schema `found` is, for a message when `expected` was wanted.
+fn wrong_kind(found: &str, expected: &str, what: &str) -> String {
+    let kind = match found {
+        "seampilot.tool" => "a tool file".to_owned(),
+        "seampilot.path" => "a taught path file (`seampilot teach --out`)".to_owned(),
+        "seampilot.journal" => {
+            "a teach journal (make it a path with `seampilot recover`)".to_owned()
+        }
+        "seampilot.history" => "a calibration history entry".to_owned(),
+        other => format!("a \"{other}\" file"),
+    };
+    format!("this is {kind}, not a {what} (expected \"{expected}\", found \"{found}\")")
+}
+
+/// The prefix of the strings [`quote_non_finite`] puts where a number was.
+const NON_FINITE_MARK: &str = "\u{0}non-finite:";
+
+/// `text` with every bare `NaN`, `Infinity`, `-Infinity`, `inf` and every
+/// number that overflows a double (`1e999`) turned into a marked string, and
+/// whether there was one. Strings are left alone.
+fn quote_non_finite(text: &str) -> (std::borrow::Cow<'_, str>, bool) {
+    let b = text.as_bytes();
+    let mut out = String::new();
+    let (mut copied, mut i, mut in_string) = (0, 0, false);
+    while i < b.len() {
+        let c = b[i];
+        if in_string {
+            match c {
+                b'\\' => i += 1,
+                b'"' => in_string = false,
+                _ => {}
+            }
+            i += 1;
+            continue;
+        }
+        if c == b'"' {
+            in_string = true;
+            i += 1;
+            continue;
+        }
+        let starts = c == b'-' || c.is_ascii_alphanumeric() || c == b'.';
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        i += 1;
+        while i < b.len() && (b[i].is_ascii_alphanumeric() || matches!(b[i], b'.' | b'+' | b'-')) {
+            i += 1;
+        }
+        let token = &text[start..i];
+        let word = token.trim_start_matches('-');
+        let bad = matches!(
+            word.to_ascii_lowercase().as_str(),
+            "nan" | "inf" | "infinity"
+        ) || (word.starts_with(|d: char| d.is_ascii_digit())
+            && token.parse::<f64>().is_ok_and(f64::is_infinite));
+        if bad {
+            out.push_str(&text[copied..start]);
+            out.push('"');
+            out.push_str("\\u0000non-finite:"); // NON_FINITE_MARK, JSON-escaped
+            out.push_str(token);
+            out.push('"');
+            copied = i;
+        }
+    }
+    if copied == 0 {
+        (std::borrow::Cow::Borrowed(text), false)
+    } else {
+        out.push_str(&text[copied..]);
+        (std::borrow::Cow::Owned(out), true)
+    }
+}
+
+/// The field path (`trans[0]`, `calibration.sigma_um[1]`) and original text
+/// of the first marked string in `v`.
+fn find_non_finite(v: &serde_json::Value, at: String) -> Option<(String, String)> {
+    match v {
+        serde_json::Value::String(s) => s
+            .strip_prefix(NON_FINITE_MARK)
+            .map(|token| (at, token.to_owned())),
+        serde_json::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| find_non_finite(x, format!("{at}[{i}]"))),
+        serde_json::Value::Object(map) => map.iter().find_map(|(k, x)| {
+            let field = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            find_non_finite(x, field)
+        }),
+        _ => None,
+    }
 }
 
 /// Write JSON atomically (temporary file, fsync, rename), so a crash never

@@ -15,6 +15,7 @@ use egui::{
 
 use super::PanelContext;
 use crate::app::actions::Action;
+use crate::app::dialogs::{DialogKind, DialogSpec};
 use crate::app::live::{LiveState, ProcedureRun};
 use crate::app::theme::{Palette, Status};
 use crate::app::widgets::{card_sized, muted, num};
@@ -30,15 +31,32 @@ use reports::IterationRow;
 /// wizards: the tool name, the calibration record the file will carry, the
 /// save button (true when clicked: the panel opens its dialog), a link to
 /// the Tools panel, and how the last save went.
+#[allow(clippy::too_many_arguments)]
 pub fn record_and_save(
     ui: &mut Ui,
     cx: &mut PanelContext<'_>,
     id: &str,
+    kind: ToolKind,
+    calibrated: &[f64; 6],
     tool_name: &mut String,
     record: &CalibrationRecord,
     message: Option<&(Status, String)>,
 ) -> bool {
     let p = cx.palette;
+    // Before it is accepted: how it compares with the last calibration of
+    // this tool on this cell (flagged beyond 3σ combined).
+    if let Some(h) = super::history::shared(ui.ctx())
+        && let Some(prev) = h.last_before(kind, &record.cell, &record.date)
+    {
+        let d = crate::files::history::drift(calibrated, &record.sigma_um, prev);
+        let (status, text) = if d.flagged {
+            (Status::Fault, format!("DRIFT: {}", d.message(kind)))
+        } else {
+            (Status::Good, d.message(kind))
+        };
+        ui.label(RichText::new(text).strong().color(p.status(status)));
+        ui.add_space(4.0);
+    }
     ui.horizontal(|ui| {
         let label = muted(ui, &p, "Tool name");
         ui.add(egui::TextEdit::singleline(tool_name).desired_width(240.0))
@@ -71,14 +89,78 @@ pub fn record_and_save(
             )
             .on_hover_text("Choose where to write the *.tool.json file")
             .clicked();
+        let report = ui
+            .add_enabled(!cx.dialogs.is_open(), egui::Button::new("Report…"))
+            .on_hover_text("Write a printable report of this calibration (HTML, A4)");
+        if report.clicked() {
+            let ctx = ui.ctx().clone();
+            cx.dialogs.request(
+                &ctx,
+                REPORT_DIALOG,
+                DialogSpec {
+                    title: "Save the calibration report".into(),
+                    kind: DialogKind::Save {
+                        file_name: "calibration-report.html".into(),
+                    },
+                    filters: vec![("HTML".into(), vec!["html".into()])],
+                },
+            );
+        }
         if ui.link("Open the Tools panel").clicked() {
             cx.act(Action::Show(super::Panel::Tools));
         }
     });
+    if let Some(path) = cx.dialogs.take(REPORT_DIALOG) {
+        let outcome = write_report(ui.ctx(), &path, kind, calibrated, tool_name, record);
+        let (level, text) = match &outcome {
+            Ok(()) => (Level::Info, format!("report written: {}", path.display())),
+            Err(e) => (Level::Error, e.clone()),
+        };
+        cx.act(Action::Note(level, text.clone()));
+        ui.data_mut(|d| d.insert_temp(egui::Id::unique(REPORT_DIALOG), text));
+    }
+    if let Some(text) = ui.data(|d| d.get_temp::<String>(egui::Id::unique(REPORT_DIALOG))) {
+        ui.label(RichText::new(text).color(p.status(Status::Info)));
+    }
     if let Some((status, m)) = message {
         ui.label(RichText::new(m).color(p.status(*status)));
     }
     save
+}
+
+/// The dialog purpose of the wizards' "Report…" button.
+pub const REPORT_DIALOG: &str = "wizard-report";
+
+/// Write the report of a calibration not yet archived (its run's raw data is
+/// not in the view; the history comes from what the panels share).
+fn write_report(
+    ctx: &egui::Context,
+    path: &std::path::Path,
+    kind: ToolKind,
+    calibrated: &[f64; 6],
+    name: &str,
+    record: &CalibrationRecord,
+) -> Result<(), String> {
+    let mut f = ToolFile::new(
+        if name.trim().is_empty() {
+            "calibrated tool"
+        } else {
+            name.trim()
+        },
+        Some(kind),
+        &Location::from_array(*calibrated),
+    );
+    f.trans = *calibrated;
+    f.calibration = Some(record.clone());
+    let entry = crate::files::history::HistoryEntry::of(&f, serde_json::Value::Null)
+        .ok_or_else(|| "no calibration to report on".to_owned())?;
+    let shared = super::history::shared(ctx).unwrap_or_default();
+    let same: Vec<_> = shared
+        .of_kind(Some(kind))
+        .filter(|e| e.calibration.cell == record.cell)
+        .collect();
+    let html = crate::files::report::report_html(&entry, &same);
+    crate::files::output::write_atomic(path, html.as_bytes()).map_err(|e| e.to_string())
 }
 
 /// Write a calibrated tool as a tool file with its calibration record
@@ -106,6 +188,7 @@ pub fn save_tool_file(
     f.calibration = Some(record);
     match f.save(path) {
         Ok(()) => {
+            cx.act(Action::Archive(Box::new(f.clone())));
             let shown = path.display().to_string();
             *message = Some((Status::Good, format!("Saved {shown}")));
             *saved = Some(
