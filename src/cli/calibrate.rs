@@ -159,6 +159,8 @@ pub fn run_error_table(a: &ErrorTableArgs) -> anyhow::Result<()> {
 }
 
 /// Arguments of `seampilot calibrate-tcp`.
+// Each flag is an independent switch of the command line, as clap reads it.
+#[allow(clippy::struct_excessive_bools)]
 #[derive(Debug, Clone, Args)]
 pub struct CalibrateTcpArgs {
     /// The cell.
@@ -604,6 +606,8 @@ pub fn monte_carlo_tcp(args: &McArgs) -> anyhow::Result<()> {
 }
 
 /// Arguments of `seampilot calibrate-focus`.
+// Each flag is an independent switch of the command line, as clap reads it.
+#[allow(clippy::struct_excessive_bools)]
 #[derive(Debug, Clone, Args)]
 pub struct CalibrateFocusArgs {
     /// The cell.

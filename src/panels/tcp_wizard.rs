@@ -128,7 +128,8 @@ impl PreflightLine {
             Ok((_, pre)) => {
                 let mut t = format!("Pre-flight: {}", pre.summary());
                 for a in &pre.adaptations {
-                    t.push_str(&format!("\n{a}"));
+                    t.push('\n');
+                    t.push_str(a);
                 }
                 (true, t)
             }

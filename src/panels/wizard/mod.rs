@@ -780,7 +780,6 @@ mod tests {
         live.link =
             crate::app::live::Link::Connected(Box::new(crate::backend::thread::Connection {
                 mode: crate::backend::cell::CellMode::Simulator {
-                    model: crate::geometry::RobotModel::rx90(),
                     scenario: "paper".into(),
                 },
                 layout: crate::backend::cell::CellLayout::default(),
@@ -788,6 +787,7 @@ mod tests {
                     sensor: Location::translation(0.0, 0.0, 250.0),
                     laser: Location::translation(0.0, 60.0, 300.0),
                 },
+                model: crate::geometry::RobotModel::rx90(),
                 scenario: None,
                 sim: None,
             }));
