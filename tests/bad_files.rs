@@ -156,6 +156,8 @@ fn a_refused_import_or_export_leaves_the_output_as_it_was() {
         .arg(&input)
         .arg("-o")
         .arg(&out)
+        // Replacing is allowed: the bad input itself must leave it as it was.
+        .arg("--force")
         .output()
         .expect("runs");
     assert!(!status.status.success());

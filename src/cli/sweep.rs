@@ -9,6 +9,10 @@
 //! - **ok**: the procedure finished;
 //! - **refused**: the pre-flight check refused the placement before the
 //!   procedure moved the robot;
+//! - **edge of reach** (teaching only): the seam left the arm's reach — no
+//!   configuration reaches the next few millimetres of it (the simulator's
+//!   truth says) — and teaching stopped there keeping what it taught: an
+//!   unknown seam has no pre-flight;
 //! - **failed**: it stopped part way (what the planner must never let happen).
 //!
 //! Independently of the run, the placement is judged *comfortable* when the
@@ -102,6 +106,9 @@ pub struct SweepSummary {
     pub ok: usize,
     /// Refused by the pre-flight check before the robot moved.
     pub refused: usize,
+    /// Teaching stopped where the seam leaves the arm's reach (its right end
+    /// on an unknown seam: everything taught is kept).
+    pub edge_of_reach: usize,
     /// Stopped part way.
     pub failed: usize,
     /// Comfortable placements, and how many of them were ok.
@@ -182,6 +189,8 @@ pub fn placed(sc: &Scenario, procedure: &str, placement: [f64; 4]) -> anyhow::Re
             .as_mut()
             .ok_or_else(|| anyhow!("the scenario has no beam analyzer"))?;
         a.frame = frame;
+        // The analyzer alone on the table: collisions are its own.
+        s.workpieces.clear();
         return Ok(s);
     }
     let k = target_workpiece(&s, procedure)
@@ -276,6 +285,7 @@ fn run_one(sc: Scenario, procedure: &str, method: &str) -> (&'static str, Option
     match result {
         Ok(()) => ("ok", None),
         Err(e) if refused(&e) => ("refused", Some(e)),
+        Err(e) if e.starts_with(EDGE) => ("edge of reach", Some(e)),
         Err(e) if e.starts_with("cannot move to the") => (
             "refused",
             Some(format!("the operator's positioning move: {e}")),
@@ -317,11 +327,45 @@ fn teach_on_sim(sc: Scenario, method: &str) -> Result<(), String> {
                 ))
             }
         }
+        crate::backend::teach::TeachEnd::Unreachable if beyond_reach(&sim, &r) => Err(format!(
+            "{EDGE}: the seam leaves the arm's reach {:.0} mm into {seam_mm:.0} mm (no configuration reaches it)",
+            r.length_mm
+        )),
         other => Err(format!(
             "ended {other:?} after {:.0} mm of {seam_mm:.0} mm: {}",
             r.length_mm, r.end_message
         )),
     }
+}
+
+/// How a teach that stopped where the seam leaves the arm's reach is told
+/// apart: teaching an unknown seam has no pre-flight, and stopping there
+/// with everything taught kept is its right end.
+const EDGE: &str = "edge of reach";
+
+/// Does the true seam, a few millimetres past the last taught location,
+/// lie where no configuration of the arm reaches it (the simulator's truth)?
+fn beyond_reach(sim: &SimCell, r: &crate::backend::teach::TeachReport) -> bool {
+    let sc = sim.scenario();
+    let (Some(w), Some(last)) = (layout_workpiece(&sc), r.raw.last()) else {
+        return false;
+    };
+    let Some(u_last) = w.nearest_u(&last.location.position()) else {
+        return false;
+    };
+    let (u0, u1) = w.u_range();
+    let per_mm = (u1 - u0) / w.seam_length_mm().max(1e-9);
+    let model = &sc.robot.model;
+    let tool_inv = sc.sensor_tool.assumed.inverse();
+    // Any of the next 2…6 mm of seam out of every configuration's reach.
+    [2.0, 4.0, 6.0].iter().any(|d| {
+        let u = (u_last + d * per_mm).min(u1);
+        let c = w.eval_world(u);
+        let frame = crate::sim::seam_frame(&c.p, &c.t, &c.n);
+        model
+            .inverse_all(&(frame * tool_inv), &[0.0, -90.0, 90.0, 0.0, 0.0, 0.0])
+            .is_err()
+    })
 }
 
 /// Sweep `placements` of `sc` with the procedure.
@@ -378,6 +422,7 @@ pub fn sweep(
         placements: results.len(),
         ok: count(&|r| r.outcome == "ok"),
         refused: count(&|r| r.outcome == "refused"),
+        edge_of_reach: count(&|r| r.outcome == "edge of reach"),
         failed: count(&|r| r.outcome == "failed"),
         comfortable: count(&|r| r.comfortable),
         comfortable_ok: count(&|r| r.comfortable && r.outcome == "ok"),
@@ -409,8 +454,8 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "workspace sweep: {} ({} method), {} placements: {} ok, {} refused up front, {} failed part way",
-        s.procedure, s.method, s.placements, s.ok, s.refused, s.failed
+        "workspace sweep: {} ({} method), {} placements: {} ok, {} refused up front, {} stopped at the edge of reach, {} failed part way",
+        s.procedure, s.method, s.placements, s.ok, s.refused, s.edge_of_reach, s.failed
     );
     let _ = writeln!(
         out,

@@ -301,13 +301,14 @@ fn body(
         .state()
         .during("reading the robot's joints")?
         .joints;
-    let (used, pre) = crate::backend::tcp::preflight::fit(
+    let (used, pre) = crate::backend::tcp::preflight::fit_with_depth(
         cell.robot.model(),
         &assumed,
         &start,
         &reference,
         [p.theta_deg[0], p.theta_deg[1], 0.0],
         crate::backend::tcp::TcpMethod::Best,
+        p.scan.coarse_range_mm,
     )
     .map_err(|e| ProcedureError::Failed(e.to_string().replace("(best method)", "(laser focus)")))?;
     for message in std::iter::once(pre.summary()).chain(pre.adaptations.iter().cloned()) {

@@ -145,10 +145,11 @@ pub fn way_out(
 }
 
 /// The operator's move to a pose (the pendant's move-to, the CLI's and the
-/// wizards' positioning): a joint move ends in the posture the motion
-/// planner gives the most room at the target (the largest margin from the
-/// joint limits and the wrist singularity), not in whatever configuration is
-/// nearest — so the procedure that follows starts with room to work.
+/// wizards' positioning): a joint move ends in the nearest configuration when
+/// that leaves every joint ≥ 10° from its limits and |q5| ≥ 10°, else in the
+/// posture with the most room at the target (the largest margin from the
+/// joint limits and the wrist singularity) — so the procedure that follows
+/// starts with room to work, and the arm does not swing for nothing.
 pub fn operator_move(
     cell: &mut crate::backend::cell::Cell,
     target: crate::geometry::Location,
@@ -160,7 +161,15 @@ pub fn operator_move(
         && let Ok(state) = cell.robot.state()
     {
         let model = cell.robot.model();
-        req.joints = best_solution(model, &(target * state.tool.inverse()), &state.joints);
+        let flange = target * state.tool.inverse();
+        // The nearest configuration if it has room to work; else the one
+        // with the most room (a needless change of configuration would
+        // swing the arm through the cell).
+        let near = model
+            .inverse_nearest(&flange, &state.joints)
+            .ok()
+            .filter(|q| crate::geometry::Margin::of(model, q).score_deg() >= COMFORT_DEG);
+        req.joints = near.or_else(|| best_solution(model, &flange, &state.joints));
     }
     req
 }

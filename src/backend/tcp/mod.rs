@@ -551,7 +551,23 @@ fn run_best(
             fraction: (k - 1) as f64 / n as f64,
             message: label.clone(),
         });
-        motion.move_to(cell, ctx, &pp.pose, &label)?;
+        // A pose the planner accepted whose way the cell still refuses (the
+        // back-off of a joint-space transfer out of reach, a collision on the
+        // sweep) is left out, as the planner leaves out what it cannot reach:
+        // the robot is where the refusal left it, at rest, and goes on from there.
+        match motion.move_to(cell, ctx, &pp.pose, &label) {
+            Ok(()) => {}
+            Err(ProcedureError::Device { source, .. })
+                if crate::backend::motion::is_way_refused(&source) =>
+            {
+                ctx.emit(ProcedureEvent::Log {
+                    message: format!("{label} left out: {source}"),
+                });
+                motion.resync(cell)?;
+                continue;
+            }
+            Err(e) => return Err(e),
+        }
         let point = motion.read(cell, ctx, s.samples, &label)?;
         observations.push(Observation {
             pose: pp.pose,

@@ -60,10 +60,37 @@ pub fn fit(
     theta_deg: [f64; 3],
     method: TcpMethod,
 ) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
+    fit_with_depth(model, tool, base, reference, theta_deg, method, 0.0)
+}
+
+/// [`fit`] for a procedure that also moves ±`depth_mm` along world z at
+/// every pose (the laser-focus calibration's caustic scans): each pose is
+/// checked at both ends of its scan too.
+pub fn fit_with_depth(
+    model: &RobotModel,
+    tool: &Location,
+    base: &Location,
+    reference: &Joints,
+    theta_deg: [f64; 3],
+    method: TcpMethod,
+    depth_mm: f64,
+) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
     let mut theta = theta_deg;
     let mut adaptations = Vec::new();
+    let with_depth = |poses: Vec<Location>| -> Vec<Location> {
+        if depth_mm <= 0.0 {
+            return poses;
+        }
+        // Pose i of the set stays at index i (its name), its scan ends after.
+        let ends: Vec<Location> = poses
+            .iter()
+            .flat_map(|p| [p.shift(0.0, 0.0, -depth_mm), p.shift(0.0, 0.0, depth_mm)])
+            .collect();
+        poses.into_iter().chain(ends).collect()
+    };
     loop {
-        let poses = pose_set(base, theta);
+        let poses = with_depth(pose_set(base, theta));
+        let n = 7;
         match plan_posture(model, tool, &poses, reference, Chain::Star) {
             Ok(plan) => {
                 for axis in Axis::ALL {
@@ -78,7 +105,11 @@ pub fn fit(
                 return Ok((theta, Preflight { plan, adaptations }));
             }
             Err(reason) => {
-                let i = reason.pose_index();
+                // A scan end stands for the pose it belongs to.
+                let i = match reason.pose_index() {
+                    i if i < n => i,
+                    i => (i - n) / 2,
+                };
                 let give_up = |reason| {
                     Box::new(PreflightError {
                         what: format!("{} ({} method)", pose_name(i, theta_deg), method.name()),
