@@ -10,7 +10,8 @@
 //! - **refused**: the pre-flight check refused the placement before the
 //!   procedure moved the robot;
 //! - **edge of reach** (teaching only): the seam left the arm's reach — no
-//!   configuration reaches the next few millimetres of it (the simulator's
+//!   configuration reaches the next few millimetres of it with the planner's
+//!   least margin of 1° from every limit and from q5 = 0 (the simulator's
 //!   truth says) — and teaching stopped there keeping what it taught: an
 //!   unknown seam has no pre-flight;
 //! - **failed**: it stopped part way (what the planner must never let happen).
@@ -362,9 +363,18 @@ fn beyond_reach(sim: &SimCell, r: &crate::backend::teach::TeachReport) -> bool {
         let u = (u_last + d * per_mm).min(u1);
         let c = w.eval_world(u);
         let frame = crate::sim::seam_frame(&c.p, &c.t, &c.n);
-        model
-            .inverse_all(&(frame * tool_inv), &[0.0, -90.0, 90.0, 0.0, 0.0, 0.0])
-            .is_err()
+        // With room: at least the planner's least margin from every limit
+        // and from the wrist singularity (a seam through q5 = 0 cannot be
+        // followed there in any configuration).
+        crate::backend::motion::best_solution(
+            model,
+            &(frame * tool_inv),
+            &[0.0, -90.0, 90.0, 0.0, 0.0, 0.0],
+        )
+        .is_none_or(|q| {
+            crate::geometry::Margin::of(model, &q).score_deg()
+                < crate::backend::motion::MIN_MARGIN_DEG
+        })
     })
 }
 

@@ -381,6 +381,44 @@ pub fn plan_posture(
     })
 }
 
+/// [`plan_posture`], but keeping the arm in the configuration it is in
+/// (`reference`'s) when that configuration holds the whole plan comfortably
+/// (≥ [`COMFORT_DEG`]): a change of configuration swings the arm through the
+/// cell, and is only worth it when the present one is tight or cannot do it.
+///
+/// # Errors
+/// As [`plan_posture`].
+pub fn plan_posture_keeping(
+    model: &RobotModel,
+    tool: &Location,
+    poses: &[Location],
+    reference: &Joints,
+    chain: Chain,
+) -> Result<PosturePlan, PostureError> {
+    let best = plan_posture(model, tool, poses, reference, chain)?;
+    let here = ArmConfig::of(model, reference);
+    if best.config == here {
+        return Ok(best);
+    }
+    let tool_inv = tool.inverse();
+    let Some(first) = poses.first() else {
+        return Ok(best);
+    };
+    let Some(seed) = solution_in(model, &(*first * tool_inv), here, reference) else {
+        return Ok(best);
+    };
+    let flanges: Vec<Location> = poses.iter().map(|p| *p * tool_inv).collect();
+    match follow(model, &flanges, &seed, chain) {
+        Ok((joints, margin, worst_pose)) if margin.score_deg() >= COMFORT_DEG => Ok(PosturePlan {
+            config: here,
+            joints,
+            margin,
+            worst_pose,
+        }),
+        _ => Ok(best),
+    }
+}
+
 /// The best single solution for one pose: the configuration with the largest
 /// margin, ties to the one nearest `reference`.
 #[must_use]

@@ -486,7 +486,26 @@ fn best_caustics(
     let total = 1 + p.turns_deg.len() + 4;
     let reach = p.scan.coarse_range_mm;
     // Can the scan at `base` be taken from where the robot is now?
+    // With the planned posture: every scan end has a solution in it with room
+    // (the motion planner gets there through joint space where it must).
+    let posture = sc.motion.posture;
     let takes = |cell: &mut Cell, base: &Location, turn_deg: f64| -> Result<bool, ProcedureError> {
+        if let Some((config, seed)) = posture {
+            let model = cell.robot.model().clone();
+            let tool_inv = cell.robot.state().during("reading the tool")?.tool.inverse();
+            return Ok([-reach, 0.0, reach].iter().all(|dz| {
+                crate::backend::motion::solution_in(
+                    &model,
+                    &(base.shift(0.0, 0.0, *dz) * tool_inv),
+                    config,
+                    &seed,
+                )
+                .is_some_and(|q| {
+                    crate::geometry::Margin::of(&model, &q).score_deg()
+                        >= crate::backend::motion::MIN_MARGIN_DEG
+                })
+            }));
+        }
         for dz in [-reach, 0.0, reach] {
             if !reachable(cell, &base.shift(0.0, 0.0, dz), turn_deg.abs() + 60.0)
                 .during("checking the caustic poses")?

@@ -96,6 +96,14 @@ pub fn transfer(
         let Some(q_up) = solution_in(&model, &(up_to * tool_inv), config, target_q) else {
             continue;
         };
+        // The straight back-off and approach must be straight for the arm
+        // too (no joint leaving its range or jumping on the way).
+        if clearance > 0.0
+            && !(line_ok(&model, &tool_inv, &state.joints, &state.tcp, &up_from)
+                && line_ok(&model, &tool_inv, &q_up, &up_to, target))
+        {
+            continue;
+        }
         // Check every piece before the first one moves.
         let mut plan: Vec<MoveRequest> = Vec::new();
         if clearance > 0.0 {
@@ -152,6 +160,30 @@ pub fn transfer(
             "no way to {what} in {config}: the backed-off pose is out of reach"
         )),
     })
+}
+
+/// Does the straight TCP line from `from` (joints `q`) to `to` stay inside
+/// the joint limits without a jump (sampled every 2 mm and 1°)?
+fn line_ok(
+    model: &crate::geometry::RobotModel,
+    tool_inv: &Location,
+    q: &Joints,
+    from: &Location,
+    to: &Location,
+) -> bool {
+    let n = ((from.distance_mm(to) / 2.0).max(from.angle_to_deg(to)).ceil() as usize).clamp(1, 10_000);
+    let mut q = *q;
+    for i in 1..=n {
+        let tcp = crate::backend::guard::interpolate(from, to, i as f64 / n as f64);
+        let Ok(next) = model.inverse_nearest(&(tcp * *tool_inv), &q) else {
+            return false;
+        };
+        if (0..6).any(|j| (next[j] - q[j]).abs() > 20.0) {
+            return false;
+        }
+        q = next;
+    }
+    true
 }
 
 fn request(tcp: Location, joints: Option<Joints>, p: &TransferParams, joint: bool) -> MoveRequest {

@@ -10,7 +10,7 @@
 //! gone, and the placement is refused with a way out.
 
 use super::TcpMethod;
-use crate::backend::motion::{Chain, Preflight, PreflightError, plan_posture, way_out};
+use crate::backend::motion::{Chain, Preflight, PreflightError, plan_posture_keeping, way_out};
 use crate::backend::procedure::Axis;
 use crate::geometry::{Joints, Location, RobotModel};
 
@@ -91,7 +91,7 @@ pub fn fit_with_depth(
     loop {
         let poses = with_depth(pose_set(base, theta));
         let n = 7;
-        match plan_posture(model, tool, &poses, reference, Chain::Star) {
+        match plan_posture_keeping(model, tool, &poses, reference, Chain::Star) {
             Ok(plan) => {
                 for axis in Axis::ALL {
                     let (was, now) = (theta_deg[axis.index()], theta[axis.index()]);
@@ -144,6 +144,7 @@ pub fn fit_with_depth(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::backend::motion::plan_posture;
     use crate::geometry::Margin;
 
     #[test]
