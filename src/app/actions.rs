@@ -28,8 +28,8 @@ pub enum Action {
     /// Show a panel.
     Show(Panel),
     /// A calibration was accepted (its tool file saved): archive it in the
-    /// calibration history.
-    Archive(Box<crate::files::tool::ToolFile>),
+    /// calibration history, with the run's whole report (its raw data).
+    Archive(Box<crate::files::tool::ToolFile>, Box<serde_json::Value>),
 }
 
 /// A continuous jog: one axis, one direction, while the button is held.

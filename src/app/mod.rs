@@ -251,10 +251,10 @@ impl SeamPilotApp {
             },
             Action::Note(level, message) => self.live.log(level, Source::Operator, message),
             Action::Show(panel) => self.prefs.panel = panel,
-            Action::Archive(tool) => {
+            Action::Archive(tool, report) => {
                 // Only where the app may look at the machine (not in renders and tests).
                 if self.options.list_ports {
-                    match crate::files::history::archive_tool(&tool, serde_json::Value::Null) {
+                    match crate::files::history::archive_tool(&tool, *report) {
                         Ok(Some((path, _))) => self.live.log(
                             Level::Info,
                             Source::Operator,

@@ -203,7 +203,14 @@ impl FocusWizardPanel {
             if let Some(path) = cx.dialogs.take(SAVE_DIALOG)
                 && let Some(v) = &view
             {
-                save(cx, v, tool_name, &path, saved, message);
+                // The run's whole report goes into the history with the tool.
+                let report = match phase {
+                    Phase::Done(_, ProcedureOutcome::Focus(r)) => {
+                        serde_json::to_value(r).unwrap_or(serde_json::Value::Null)
+                    }
+                    _ => serde_json::Value::Null,
+                };
+                save(cx, v, tool_name, &path, report, saved, message);
             }
             let start = live.connection().and_then(|c| c.layout.focus_start);
             let items = step_items(
@@ -1141,6 +1148,7 @@ fn save(
     v: &FocusView,
     name: &str,
     path: &std::path::Path,
+    report: serde_json::Value,
     saved: &mut Option<String>,
     message: &mut Option<(Status, String)>,
 ) {
@@ -1153,6 +1161,7 @@ fn save(
         name,
         "laser (calibrated)",
         path,
+        report,
         saved,
         message,
     );

@@ -214,7 +214,14 @@ impl TcpWizardPanel {
             if let Some(path) = cx.dialogs.take(SAVE_DIALOG)
                 && let Some(v) = &view
             {
-                save(cx, v, tool_name, &path, saved, message);
+                // The run's whole report goes into the history with the tool.
+                let report = match phase {
+                    Phase::Done(_, ProcedureOutcome::Tcp(r)) => {
+                        serde_json::to_value(r).unwrap_or(serde_json::Value::Null)
+                    }
+                    _ => serde_json::Value::Null,
+                };
+                save(cx, v, tool_name, &path, report, saved, message);
             }
             let cphase = center.phase(live);
             let start = live.connection().and_then(|c| c.layout.calibration_start);
@@ -1104,6 +1111,7 @@ fn save(
     v: &TcpView,
     name: &str,
     path: &std::path::Path,
+    report: serde_json::Value,
     saved: &mut Option<String>,
     message: &mut Option<(Status, String)>,
 ) {
@@ -1116,6 +1124,7 @@ fn save(
         name,
         "sensor (calibrated)",
         path,
+        report,
         saved,
         message,
     );

@@ -492,7 +492,12 @@ fn best_caustics(
     let takes = |cell: &mut Cell, base: &Location, turn_deg: f64| -> Result<bool, ProcedureError> {
         if let Some((config, seed)) = posture {
             let model = cell.robot.model().clone();
-            let tool_inv = cell.robot.state().during("reading the tool")?.tool.inverse();
+            let tool_inv = cell
+                .robot
+                .state()
+                .during("reading the tool")?
+                .tool
+                .inverse();
             return Ok([-reach, 0.0, reach].iter().all(|dz| {
                 crate::backend::motion::solution_in(
                     &model,

@@ -4,6 +4,6 @@
 //! this module is their place in the motion planner.
 
 pub use crate::geometry::posture::{
-    COMFORT_DEG, Chain, MIN_MARGIN_DEG, PostureError, PosturePlan, best_solution, plan_posture, plan_posture_keeping,
-    solution_in,
+    COMFORT_DEG, Chain, MIN_MARGIN_DEG, PostureError, PosturePlan, best_solution, plan_posture,
+    plan_posture_keeping, solution_in,
 };

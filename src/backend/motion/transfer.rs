@@ -171,7 +171,10 @@ fn line_ok(
     from: &Location,
     to: &Location,
 ) -> bool {
-    let n = ((from.distance_mm(to) / 2.0).max(from.angle_to_deg(to)).ceil() as usize).clamp(1, 10_000);
+    let n = ((from.distance_mm(to) / 2.0)
+        .max(from.angle_to_deg(to))
+        .ceil() as usize)
+        .clamp(1, 10_000);
     let mut q = *q;
     for i in 1..=n {
         let tcp = crate::backend::guard::interpolate(from, to, i as f64 / n as f64);

@@ -175,6 +175,7 @@ pub fn save_tool_file(
     name: &str,
     default_name: &str,
     path: &std::path::Path,
+    report: serde_json::Value,
     saved: &mut Option<String>,
     message: &mut Option<(Status, String)>,
 ) {
@@ -188,7 +189,7 @@ pub fn save_tool_file(
     f.calibration = Some(record);
     match f.save(path) {
         Ok(()) => {
-            cx.act(Action::Archive(Box::new(f.clone())));
+            cx.act(Action::Archive(Box::new(f.clone()), Box::new(report)));
             let shown = path.display().to_string();
             *message = Some((Status::Good, format!("Saved {shown}")));
             *saved = Some(
