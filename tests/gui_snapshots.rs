@@ -198,9 +198,52 @@ fn view3d_of_the_papers_cell() {
             tools: Some(tools),
             active: ToolKind::Sensor,
             path: &path,
+            placement: None,
         };
         view.show(ui, &scene, &p, egui::vec2(360.0, 260.0));
     });
     h.run();
     h.snapshot("gui_view3d_paper");
+}
+
+#[test]
+fn view3d_draws_the_placement_map_of_the_sensor_calibration() {
+    // From above: where on the table (200 mm below the shoulder) the sensor
+    // TCP calibration's pose set fits — green, amber, red dots.
+    let scenario = Arc::new(Scenario::paper().expect("shipped"));
+    let model = scenario.robot.model.clone();
+    let map = seampilot::backend::tcp::preflight::placement_map(
+        &model,
+        &scenario.sensor_tool.assumed,
+        -200.0,
+        0.0,
+        [18.0, 28.0, 35.0],
+    );
+    let comfortable = map
+        .iter()
+        .filter(|(_, f)| *f == seampilot::backend::tcp::preflight::Fit::Comfortable)
+        .count();
+    assert!(
+        comfortable > 20 && comfortable < map.len(),
+        "{comfortable} of {}",
+        map.len()
+    );
+    let mut view = View3d::default();
+    view.camera = view.camera.top();
+    let p = Palette::of(ThemeChoice::Light);
+    let mut h = harness([380.0, 280.0], move |ui| {
+        let scene = Scene {
+            scenario: Some(&scenario),
+            model: &model,
+            joints: None,
+            flange: None,
+            tools: None,
+            active: ToolKind::Sensor,
+            path: &[],
+            placement: Some((&map, -200.0)),
+        };
+        view.show(ui, &scene, &p, egui::vec2(360.0, 260.0));
+    });
+    h.run();
+    h.snapshot("gui_view3d_placement_map");
 }

@@ -188,6 +188,9 @@ pub struct Scene<'a> {
     pub active: ToolKind,
     /// Taught locations to draw (world).
     pub path: &'a [Location],
+    /// A placement map on the table at height `.1` (mm): where the sensor
+    /// TCP calibration's pose set fits comfortably, barely, or not at all.
+    pub placement: Option<(&'a crate::backend::tcp::preflight::PlacementMap, f64)>,
 }
 
 /// Cached world geometry of a scenario (seams and outlines), rebuilt when the scenario changes.
@@ -401,6 +404,22 @@ impl View3d {
         }
         if let Some(a) = scene.scenario.and_then(|s| s.analyzer.as_ref()) {
             label(&a.frame.position(), "beam analyzer", palette.muted);
+        }
+
+        // The placement map: a dot per grid point, green where the
+        // calibration fits comfortably, amber where barely, red where not.
+        if let Some((map, z_map)) = scene.placement {
+            use crate::backend::tcp::preflight::Fit;
+            for ([x, y], fit) in map {
+                let c = match fit {
+                    Fit::Comfortable => palette.good,
+                    Fit::Tight => palette.attention,
+                    Fit::Impossible => palette.fault.gamma_multiply(0.5),
+                };
+                if let Some(s) = pr.point(&Vector3::new(*x, *y, z_map)) {
+                    painter.circle_filled(s, 2.0, c);
+                }
+            }
         }
 
         // Taught path.

@@ -53,6 +53,18 @@ pub struct PendantPanel {
     chart_mm: StripChart,
     chart_deg: StripChart,
     view: View3d,
+    /// Show where on the table the sensor TCP calibration fits.
+    show_map: bool,
+    /// The map, with what it was computed for (table height, seam yaw, tool).
+    map: Option<PlacementMapCache>,
+}
+
+/// A placement map and what it was computed for.
+#[derive(Debug)]
+struct PlacementMapCache {
+    key: [f64; 8],
+    points: crate::backend::tcp::preflight::PlacementMap,
+    z_mm: f64,
 }
 
 impl Default for PendantPanel {
@@ -65,6 +77,8 @@ impl Default for PendantPanel {
             chart_mm: StripChart::default(),
             chart_deg: StripChart::default(),
             view: View3d::default(),
+            show_map: false,
+            map: None,
         }
     }
 }
@@ -80,6 +94,8 @@ impl PendantPanel {
             chart_mm,
             chart_deg,
             view,
+            show_map,
+            map,
         } = self;
         let p = cx.palette;
         let total = ui.available_width();
@@ -136,10 +152,49 @@ impl PendantPanel {
                                 }
                                 ui.separator();
                                 ui.checkbox(&mut cam.perspective, "Perspective");
+                                ui.checkbox(show_map, "Placement map").on_hover_text(
+                                    "Where on the table (at the calibration seam's height) the sensor TCP calibration fits: green comfortably, amber barely, red not at all",
+                                );
                             });
                             let live = cx.live;
                             let model = live.model();
                             let snap = live.snapshot.as_deref();
+                            if *show_map {
+                                // At the calibration seam's height and along
+                                // its direction (else where the TCP is now).
+                                let start = live
+                                    .connection()
+                                    .and_then(|c| c.layout.calibration_start)
+                                    .or_else(|| snap.map(|s| s.robot.tcp));
+                                let tool = snap.map(|s| s.tools.sensor);
+                                if let (Some(start), Some(tool)) = (start, tool) {
+                                    let z = start.position().z;
+                                    let xa = start.x_axis();
+                                    let yaw = xa.y.atan2(xa.x).to_degrees();
+                                    let t = tool.to_array();
+                                    let key = [z, yaw, t[0], t[1], t[2], t[3], t[4], t[5]];
+                                    if map
+                                        .as_ref()
+                                        .is_none_or(|m| (0..8).any(|k| (m.key[k] - key[k]).abs() > 1e-6))
+                                    {
+                                        *map = Some(PlacementMapCache {
+                                            key,
+                                            points: crate::backend::tcp::preflight::placement_map(
+                                                &model,
+                                                &tool,
+                                                z,
+                                                yaw,
+                                                crate::backend::tcp::TcpParams::default().theta_deg,
+                                            ),
+                                            z_mm: z,
+                                        });
+                                    }
+                                }
+                            }
+                            let placement = map
+                                .as_ref()
+                                .filter(|_| *show_map)
+                                .map(|m| (&m.points, m.z_mm));
                             let scene = Scene {
                                 scenario: live.scenario().map(AsRef::as_ref),
                                 model: &model,
@@ -148,6 +203,7 @@ impl PendantPanel {
                                 tools: snap.map(|s| s.tools),
                                 active: snap.map_or(ToolKind::Sensor, |s| s.tool_kind),
                                 path: &[],
+                                placement,
                             };
                             let size = Vec2::new(
                                 ui.available_width(),

@@ -1009,6 +1009,7 @@ impl TeachPanel {
             tools: snap.map(|s| s.tools),
             active: snap.map_or(ToolKind::Sensor, |s| s.tool_kind),
             path: &locs,
+            placement: None,
         };
         self.view.show(ui, &scene, p, size);
     }

@@ -141,6 +141,63 @@ pub fn fit_with_depth(
     }
 }
 
+/// How well the calibration's pose set fits at one place on the table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fit {
+    /// One posture with every joint ≥ 10° from its limits and |q5| ≥ 10°.
+    Comfortable,
+    /// One posture reaches every pose, but with less room than that.
+    Tight,
+    /// No posture reaches every pose.
+    Impossible,
+}
+
+/// A placement map: grid points `[x, y]` on the table (mm) and how the
+/// calibration fits there.
+pub type PlacementMap = Vec<([f64; 2], Fit)>;
+
+/// Where on a table the calibration plates fit: the pose set with the
+/// paper's (or the best method's) full angles, its seam along `yaw_deg`, at
+/// every point of a 50 mm grid at height `table_z_mm` within the arm's reach
+/// — for the integrator placing a fixture (the 3-D view draws it).
+#[must_use]
+pub fn placement_map(
+    model: &RobotModel,
+    tool: &Location,
+    table_z_mm: f64,
+    yaw_deg: f64,
+    theta_deg: [f64; 3],
+) -> PlacementMap {
+    const STEP_MM: f64 = 50.0;
+    let reach = model.max_reach_mm() + model.flange_mm;
+    let reference: Joints = [0.0, -90.0, 90.0, 0.0, 0.0, 0.0];
+    let mut out = Vec::new();
+    let n = (reach / STEP_MM).ceil() as i32;
+    for i in -n..=n {
+        for j in -n..=n {
+            let (x, y) = (f64::from(i) * STEP_MM, f64::from(j) * STEP_MM);
+            let r = x.hypot(y);
+            if r > reach || r < 150.0 {
+                continue;
+            }
+            let base = Location::trans(x, y, table_z_mm, yaw_deg, 0.0, 0.0) * Location::rx(180.0);
+            let fit = match crate::backend::motion::plan_posture(
+                model,
+                tool,
+                &pose_set(&base, theta_deg),
+                &reference,
+                Chain::Star,
+            ) {
+                Ok(p) if p.comfortable() => Fit::Comfortable,
+                Ok(_) => Fit::Tight,
+                Err(_) => Fit::Impossible,
+            };
+            out.push(([x, y], fit));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -174,6 +231,42 @@ mod tests {
         for (q, p) in pre.plan.joints.iter().zip(pose_set(&base, used)) {
             assert!((model.forward(q) * tool).approx_eq(&p, 1e-6, 1e-9));
             assert!(Margin::of(&model, q).score_deg() >= 1.0);
+        }
+    }
+
+    #[test]
+    fn the_placement_map_agrees_with_the_planner_and_the_shipped_layout_is_comfortable() {
+        let model = RobotModel::rx90();
+        let tool = Location::translation(0.0, 0.0, 250.0);
+        let theta = [18.0, 28.0, 35.0];
+        let map = placement_map(&model, &tool, -200.0, 0.0, theta);
+        assert!(map.len() > 300, "{}", map.len());
+        let at = |x: f64, y: f64| {
+            map.iter()
+                .find(|(p, _)| (p[0] - x).abs() < 1e-9 && (p[1] - y).abs() < 1e-9)
+                .map(|(_, f)| *f)
+        };
+        // The shipped calibration plates (600, 0) are comfortable; far out
+        // they are impossible; the map never lists a point beyond the reach.
+        assert_eq!(at(600.0, 0.0), Some(Fit::Comfortable));
+        assert!(map.iter().all(|(p, _)| p[0].hypot(p[1]) <= 1100.0));
+        assert!(map.iter().any(|(_, f)| *f == Fit::Impossible));
+        // Independently, at a few points: the full pose set planned directly.
+        for &(x, y) in &[(600.0, 0.0), (850.0, 300.0), (300.0, -200.0), (0.0, 700.0)] {
+            let base = Location::trans(x, y, -200.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
+            let direct = plan_posture(
+                &model,
+                &tool,
+                &pose_set(&base, theta),
+                &[0.0, -90.0, 90.0, 0.0, 0.0, 0.0],
+                Chain::Star,
+            );
+            let want = match direct {
+                Ok(p) if p.comfortable() => Fit::Comfortable,
+                Ok(_) => Fit::Tight,
+                Err(_) => Fit::Impossible,
+            };
+            assert_eq!(at(x, y), Some(want), "({x}, {y})");
         }
     }
 }
