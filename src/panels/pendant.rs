@@ -152,7 +152,9 @@ impl PendantPanel {
                                 }
                                 ui.separator();
                                 ui.checkbox(&mut cam.perspective, "Perspective");
-                                ui.checkbox(show_map, "Placement map").on_hover_text(
+                            });
+                            ui.horizontal(|ui| {
+                                ui.checkbox(show_map, "Placement map (sensor TCP calibration)").on_hover_text(
                                     "Where on the table (at the calibration seam's height) the sensor TCP calibration fits: green comfortably, amber barely, red not at all",
                                 );
                             });
