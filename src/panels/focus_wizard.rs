@@ -96,6 +96,8 @@ pub struct FocusWizardPanel {
     tool_name: String,
     saved: Option<String>,
     message: Option<(Status, String)>,
+    /// The pre-flight check for where the laser focus is now.
+    preflight: Option<wizard::PreflightLine>,
 }
 
 impl Default for FocusWizardPanel {
@@ -111,6 +113,7 @@ impl Default for FocusWizardPanel {
             accepted: None,
             tool_name: "laser (calibrated)".to_owned(),
             saved: None,
+            preflight: None,
             message: None,
         }
     }
@@ -175,6 +178,7 @@ impl FocusWizardPanel {
             tool_name,
             saved,
             message,
+            preflight,
         } = self;
         let live = cx.live;
         let p = cx.palette;
@@ -226,7 +230,30 @@ impl FocusWizardPanel {
             let clicked = wizard::frame(ui, &p, "Laser-focus calibration", &items, s, |ui| {
                 let n = s + 1;
                 match s {
-                    0 => position_step(ui, cx, n, start, method, power_w, &phase, &mut todo),
+                    0 => {
+                        if !run.phase(live).active() {
+                            let d = FocusParams::default();
+                            wizard::PreflightLine::refresh(
+                                preflight,
+                                live,
+                                ToolKind::Laser,
+                                crate::backend::tcp::TcpMethod::Best,
+                                [d.theta_deg[0], d.theta_deg[1], 0.0],
+                                d.scan.coarse_range_mm,
+                            );
+                        }
+                        position_step(
+                            ui,
+                            cx,
+                            n,
+                            start,
+                            method,
+                            power_w,
+                            &phase,
+                            preflight.as_ref(),
+                            &mut todo,
+                        );
+                    }
                     1 => arm_step(ui, cx, n, *power_w, checks, &phase, &mut todo),
                     2 => caustics_step(ui, cx, n, &phase, &mut todo),
                     3 => match &view {
@@ -472,6 +499,7 @@ fn position_step(
     method: &mut FocusMethod,
     power_w: &mut f64,
     phase: &Phase<'_>,
+    preflight: Option<&wizard::PreflightLine>,
     todo: &mut Vec<Do>,
 ) {
     let p = cx.palette;
@@ -564,6 +592,11 @@ fn position_step(
                 && !active
             {
                 muted(ui, &p, format!("Cannot start: {why}."));
+            }
+            if let Some(l) = preflight
+                && !active
+            {
+                l.show(ui, &p);
             }
             ui.add_space(6.0);
             match phase {

@@ -91,57 +91,7 @@ pub struct TcpWizardPanel {
     message: Option<(Status, String)>,
     /// The pre-flight check for the robot's present pose and the method,
     /// recomputed when either changes.
-    preflight: Option<PreflightLine>,
-}
-
-/// The pre-flight check as the measure step shows it.
-#[derive(Debug)]
-struct PreflightLine {
-    at: Location,
-    method: TcpMethod,
-    ready: bool,
-    text: String,
-}
-
-impl PreflightLine {
-    /// Check the calibration's pose set from the robot's present pose (the
-    /// same check the procedure makes before its first move).
-    fn of(live: &crate::app::live::LiveState, method: TcpMethod) -> Option<Self> {
-        let snap = live.snapshot.as_ref()?;
-        let conn = live.connection()?;
-        let state = &snap.robot;
-        let tool = conn.tools.sensor;
-        let tcp = state.flange * tool;
-        let p = TcpParams::default();
-        let angles = match method {
-            TcpMethod::Paper => p.theta_deg,
-            TcpMethod::Best => p.plan.limits_deg,
-        };
-        let (ready, text) = match crate::backend::tcp::preflight::fit(
-            &conn.model,
-            &tool,
-            &tcp,
-            &state.joints,
-            angles,
-            method,
-        ) {
-            Ok((_, pre)) => {
-                let mut t = format!("Pre-flight: {}", pre.summary());
-                for a in &pre.adaptations {
-                    t.push('\n');
-                    t.push_str(a);
-                }
-                (true, t)
-            }
-            Err(e) => (false, format!("Pre-flight: {e}")),
-        };
-        Some(Self {
-            at: tcp,
-            method,
-            ready,
-            text,
-        })
-    }
+    preflight: Option<wizard::PreflightLine>,
 }
 
 impl Default for TcpWizardPanel {
@@ -241,18 +191,20 @@ impl TcpWizardPanel {
                     0 => position_step(ui, cx, n, start, &phase, &mut todo),
                     1 => center_step(ui, cx, n, &cphase, &mut todo),
                     2 => {
-                        let stale = preflight.as_ref().is_none_or(|l| {
-                            l.method != *method
-                                || live.snapshot.as_ref().is_none_or(|s| {
-                                    !(s.robot.flange
-                                        * live
-                                            .connection()
-                                            .map_or(Location::identity(), |c| c.tools.sensor))
-                                    .approx_eq(&l.at, 0.05, 1e-3)
-                                })
-                        });
-                        if stale && !run.phase(live).active() {
-                            *preflight = PreflightLine::of(live, *method);
+                        if !run.phase(live).active() {
+                            let d = TcpParams::default();
+                            let angles = match *method {
+                                TcpMethod::Paper => d.theta_deg,
+                                TcpMethod::Best => d.plan.limits_deg,
+                            };
+                            wizard::PreflightLine::refresh(
+                                preflight,
+                                live,
+                                ToolKind::Sensor,
+                                *method,
+                                angles,
+                                0.0,
+                            );
                         }
                         measure_step(ui, cx, n, method, &phase, preflight.as_ref(), &mut todo);
                     }
@@ -678,7 +630,7 @@ fn measure_step(
     n: usize,
     method: &mut TcpMethod,
     phase: &Phase<'_>,
-    preflight: Option<&PreflightLine>,
+    preflight: Option<&wizard::PreflightLine>,
     todo: &mut Vec<Do>,
 ) {
     let p = cx.palette;
@@ -740,12 +692,7 @@ fn measure_step(
             if let Some(l) = preflight
                 && !active
             {
-                ui.add_space(4.0);
-                ui.label(
-                    RichText::new(&l.text)
-                        .color(if l.ready { p.muted } else { p.attention })
-                        .size(12.5),
-                );
+                l.show(ui, &p);
             }
             if let Err(why) = cx.live.can_jog()
                 && !active
