@@ -419,6 +419,47 @@ pub fn plan_posture_keeping(
     }
 }
 
+/// [`plan_posture`] restricted to the configuration the arm is in
+/// (`reference`'s): the fallback when the way into a better one is refused
+/// (a joint-space sweep out of the workspace, say).
+///
+/// # Errors
+/// As [`plan_posture`], when the present configuration cannot hold the plan.
+pub fn plan_posture_in_place(
+    model: &RobotModel,
+    tool: &Location,
+    poses: &[Location],
+    reference: &Joints,
+    chain: Chain,
+) -> Result<PosturePlan, PostureError> {
+    let here = ArmConfig::of(model, reference);
+    let tool_inv = tool.inverse();
+    let flanges: Vec<Location> = poses.iter().map(|p| *p * tool_inv).collect();
+    let first = flanges.first().ok_or(PostureError::Unreachable {
+        index: 0,
+        reason: KinematicsError::NonFinite,
+    })?;
+    let seed = solution_in(model, first, here, reference).ok_or_else(|| {
+        PostureError::NoCommonConfiguration {
+            config: here,
+            index: 0,
+            detail: format!("the first pose is not reachable in {here}"),
+        }
+    })?;
+    follow(model, &flanges, &seed, chain)
+        .map(|(joints, margin, worst_pose)| PosturePlan {
+            config: here,
+            joints,
+            margin,
+            worst_pose,
+        })
+        .map_err(|(index, detail)| PostureError::NoCommonConfiguration {
+            config: here,
+            index,
+            detail,
+        })
+}
+
 /// The best single solution for one pose: the configuration with the largest
 /// margin, ties to the one nearest `reference`.
 #[must_use]

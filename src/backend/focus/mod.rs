@@ -320,7 +320,8 @@ fn body(
     let mut adapted = p.clone();
     adapted.theta_deg = [used[0], used[1]];
     let p = &adapted;
-    motion.adopt(cell, ctx, &start, &pre.plan)?;
+    let poses = crate::backend::tcp::preflight::pose_set(&start, used);
+    motion.adopt(cell, ctx, &start, &pre.plan, &poses)?;
 
     step(ctx, 2, "arm the laser");
     let mut laser = LaserSession::arm(

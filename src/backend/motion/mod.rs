@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 pub use posture::{
     COMFORT_DEG, Chain, MIN_MARGIN_DEG, PostureError, PosturePlan, best_solution, plan_posture,
-    plan_posture_keeping, solution_in,
+    plan_posture_in_place, plan_posture_keeping, solution_in,
 };
 pub use transfer::{TransferParams, TransferReport, is_way_refused, transfer};
 

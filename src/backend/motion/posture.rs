@@ -5,5 +5,5 @@
 
 pub use crate::geometry::posture::{
     COMFORT_DEG, Chain, MIN_MARGIN_DEG, PostureError, PosturePlan, best_solution, plan_posture,
-    plan_posture_keeping, solution_in,
+    plan_posture_in_place, plan_posture_keeping, solution_in,
 };

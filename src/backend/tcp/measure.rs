@@ -212,6 +212,7 @@ impl Motion {
         ctx: &mut dyn ProcedureContext,
         base: &Location,
         plan: &crate::backend::motion::PosturePlan,
+        poses: &[Location],
     ) -> Result<(), ProcedureError> {
         let Some(q0) = plan.joints.first().copied() else {
             return Ok(());
@@ -227,18 +228,46 @@ impl Motion {
             // In the planned configuration already: the ordinary way.
             return self.move_to(cell, ctx, base, "the centred pose");
         }
-        let r = crate::backend::motion::transfer(
+        match crate::backend::motion::transfer(
             cell,
             ctx,
             base,
             &q0,
             &crate::backend::motion::TransferParams::automatic(self.speed_mm_s),
             "the planned posture",
-        )?;
-        self.moves += r.moves;
-        self.transfers += 1;
-        self.at = *base;
-        Ok(())
+        ) {
+            Ok(r) => {
+                self.moves += r.moves;
+                self.transfers += 1;
+                self.at = *base;
+                Ok(())
+            }
+            // The way into the better posture is refused (its joint sweep
+            // leaves the workspace, say): hold the plan in the configuration
+            // the arm is in, if that one reaches every pose.
+            Err(ProcedureError::Device { source, during })
+                if crate::backend::motion::is_way_refused(&source) =>
+            {
+                let here = crate::backend::motion::plan_posture_in_place(
+                    cell.robot.model(),
+                    &state.tool,
+                    poses,
+                    &state.joints,
+                    crate::backend::motion::Chain::Star,
+                )
+                .map_err(|_| ProcedureError::Device { source, during })?;
+                ctx.emit(ProcedureEvent::Log {
+                    message: format!(
+                        "kept {}: the way into {} is refused",
+                        here.config, plan.config
+                    ),
+                });
+                self.posture = here.joints.first().map(|q| (here.config, *q));
+                self.resync(cell)?;
+                self.move_to(cell, ctx, base, "the centred pose")
+            }
+            Err(e) => Err(e),
+        }
     }
 
     /// One averaged reading at the current pose, emitted as an event;

@@ -390,7 +390,8 @@ fn body(
         adapted.theta_deg = used;
     }
     let p = &adapted;
-    motion.adopt(cell, ctx, &start, &pre.plan)?;
+    let poses = preflight::pose_set(&start, used);
+    motion.adopt(cell, ctx, &start, &pre.plan, &poses)?;
     let settings = MeasureSettings {
         alpha_deg: alpha,
         samples: p.samples(),
