@@ -278,3 +278,21 @@ fn calibrate_from_here_over_the_line_with_no_scenario() {
         );
     }
 }
+
+#[test]
+fn a_focus_calibration_keeps_its_configuration_where_the_way_into_a_better_one_is_refused() {
+    // The analyzer 400 mm out and 350 mm to the side, 500 mm below the
+    // shoulder: the posture with the most room reaches over the robot's
+    // shoulder, and the joint-space transfer into it would take the TCP
+    // above the workspace box. The guard refuses that before anything moves;
+    // the calibration keeps the configuration the arm is in and finishes.
+    let mut sc = shipped("paper.toml", "none");
+    sc.workpieces.clear();
+    sc.start = seampilot::sim::scenario::StartPoses::default();
+    sc.analyzer.as_mut().expect("an analyzer").frame =
+        seampilot::geometry::Location::trans(400.0, 350.0, -500.0, 90.0, 0.0, 0.0);
+    let p = seampilot::backend::focus::FocusParams::default();
+    let r = seampilot::cli::calibrate::focus_on_sim(sc, 1, &p).unwrap_or_else(|e| panic!("{e}"));
+    let err = r.error_um.expect("truth");
+    assert!(err.iter().all(|e| e.abs() < 20.0), "{err:?}");
+}
