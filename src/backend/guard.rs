@@ -14,6 +14,11 @@ use super::devices::{
 };
 use crate::geometry::{Joints, KinematicsError, Location, RobotModel};
 
+/// The highest Cartesian speed any cell may be configured for (mm/s): far
+/// above an RX90's, below what would make every timing meaningless. The
+/// scenario bounds (`crate::sim::bounds`) take it from here.
+pub const MAX_SPEED_MM_S: f64 = 5000.0;
+
 /// The limits the guard enforces.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -87,12 +92,7 @@ impl SafetyLimits {
         // (field, value, smallest, largest); 0 itself is never allowed. The
         // path check samples every line at its step: a tiny one would never end.
         for (name, v, min, max) in [
-            (
-                "max_speed_mm_s",
-                self.max_speed_mm_s,
-                0.0,
-                crate::sim::bounds::MAX_SPEED_MM_S,
-            ),
+            ("max_speed_mm_s", self.max_speed_mm_s, 0.0, MAX_SPEED_MM_S),
             ("max_auto_step_mm", self.max_auto_step_mm, 0.0, 1000.0),
             (
                 "max_auto_rotation_deg",

@@ -31,7 +31,7 @@ pub const MIN_BASE_CLEARANCE_MM: f64 = 250.0;
 /// overlap and the sensor's line would see both.
 pub const MIN_SEAM_SEPARATION_MM: f64 = 10.0;
 /// The fastest TCP speed a limit may name (mm/s).
-pub const MAX_SPEED_MM_S: f64 = 5000.0;
+pub const MAX_SPEED_MM_S: f64 = crate::backend::guard::MAX_SPEED_MM_S;
 
 /// How far from the robot's base a TCP can be (mm): base to shoulder, the
 /// arm, the flange and the longest of `tools`.
