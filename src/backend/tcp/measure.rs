@@ -306,18 +306,15 @@ impl Motion {
 /// limits, the workspace, a collision) rather than the cell not being ready?
 #[must_use]
 pub fn pose_impossible(e: &DeviceError) -> bool {
-    match e {
-        DeviceError::Unreachable(_) | DeviceError::Collision { .. } => true,
-        DeviceError::Refused(s) => matches!(
-            s,
-            SafetyError::OutsideWorkspace { .. }
-                | SafetyError::PathUnreachable { .. }
-                | SafetyError::ConfigurationChange { .. }
-                | SafetyError::StepTooLarge { .. }
-                | SafetyError::RotationTooLarge { .. }
-        ),
-        _ => false,
-    }
+    // The motion planner's "the way is refused", plus the step and turn
+    // limits of automatic motion (a planned pose too far for one move).
+    crate::backend::motion::is_way_refused(e)
+        || matches!(
+            e,
+            DeviceError::Refused(
+                SafetyError::StepTooLarge { .. } | SafetyError::RotationTooLarge { .. }
+            )
+        )
 }
 
 /// A reading and where it was taken.
