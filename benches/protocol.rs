@@ -18,12 +18,12 @@ use rand_chacha::ChaCha8Rng;
 use seampilot::backend::StopSignal;
 use seampilot::backend::cell::RealClock;
 use seampilot::backend::devices::{MotionKind, MoveRequest, Robot};
-use seampilot::backend::serial::protocol::{
+use seampilot::geometry::{Location, RobotModel};
+use seampilot::serial::protocol::{
     Frame, Incoming, InfoReply, LineReader, MotionOutcome, ReplyBody, Request, SAMPLE_LINE_BYTES,
     Sample, WhereReply, crc16, decode_line, encode_line,
 };
-use seampilot::backend::serial::{Connector, Link, LinkTimings, PortConnector, SerialRobot};
-use seampilot::geometry::{Location, RobotModel};
+use seampilot::serial::{Connector, Link, LinkTimings, PortConnector, SerialRobot};
 use seampilot::sim::device::{DeviceConfig, pty_cell, spawn_pty};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 

@@ -7,10 +7,10 @@ use std::time::{Duration, Instant};
 use seampilot::backend::center::CenterParams;
 use seampilot::backend::devices::MotionKind;
 use seampilot::backend::procedure::ProcedureError;
-use seampilot::backend::thread::{
+use seampilot::geometry::Location;
+use seampilot::runtime::{
     Backend, CellConfig, Command, Event, JogFrame, ProcedureOutcome, ProcedureRequest, Snapshot,
 };
-use seampilot::geometry::Location;
 use seampilot::sim::{Scenario, TimeMode};
 
 fn paper(noise: &str) -> Scenario {

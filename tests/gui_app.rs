@@ -8,15 +8,15 @@ use std::time::{Duration, Instant};
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use seampilot::app::live::Link;
-use seampilot::app::prefs::{Preferences, STORAGE_KEY};
-use seampilot::app::theme::ThemeChoice;
 use seampilot::app::{AppOptions, SeamPilotApp};
-use seampilot::backend::thread::Level;
 use seampilot::geometry::Location;
 use seampilot::panels::Panel;
 use seampilot::panels::pendant::{MOVE_TARGET_LABEL, jog_label};
+use seampilot::runtime::Level;
 use seampilot::sim::TimeMode;
+use seampilot::ui::live::Link;
+use seampilot::ui::prefs::{Preferences, STORAGE_KEY};
+use seampilot::ui::theme::ThemeChoice;
 
 type App = Harness<'static, SeamPilotApp>;
 
@@ -113,7 +113,7 @@ fn opens_connected_and_reconnects_through_the_connection_panel() {
     assert_eq!(h.state().live().mode_text(), "Simulator · helix");
     assert_eq!(
         h.state().prefs().scenario,
-        seampilot::app::prefs::ScenarioRef::Shipped("helix.toml".into())
+        seampilot::ui::prefs::ScenarioRef::Shipped("helix.toml".into())
     );
 
     // A serial port that does not exist: the backend closes the simulator,

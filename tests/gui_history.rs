@@ -5,11 +5,6 @@
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use seampilot::app::actions::Action;
-use seampilot::app::dialogs::Dialogs;
-use seampilot::app::live::{LiveState, TimeSource};
-use seampilot::app::prefs::Preferences;
-use seampilot::app::theme::{Palette, ThemeChoice};
 use seampilot::backend::cell::ToolKind;
 use seampilot::files::history::{HistoryEntry, archive};
 use seampilot::files::tool::{CalibrationRecord, ToolFile};
@@ -17,6 +12,11 @@ use seampilot::geometry::Location;
 use seampilot::panels::PanelContext;
 use seampilot::panels::history::HistoryPanel;
 use seampilot::panels::wizard::record_and_save;
+use seampilot::ui::actions::Action;
+use seampilot::ui::dialogs::Dialogs;
+use seampilot::ui::live::{LiveState, TimeSource};
+use seampilot::ui::prefs::Preferences;
+use seampilot::ui::theme::{Palette, ThemeChoice};
 
 fn record(date: &str) -> CalibrationRecord {
     CalibrationRecord {

@@ -9,22 +9,22 @@
 use std::sync::Arc;
 
 use egui_kittest::Harness;
-use seampilot::app::actions::Action;
-use seampilot::app::decimate::MinMaxSeries;
-use seampilot::app::dialogs::Dialogs;
-use seampilot::app::live::{Link, LiveState, ProcedureRun, TimeSource};
-use seampilot::app::prefs::Preferences;
-use seampilot::app::strip_chart::{ChartView, StripChart, Trace};
-use seampilot::app::theme::{self, Palette, ThemeChoice};
-use seampilot::app::view3d::{Scene, View3d};
 use seampilot::backend::cell::{CellLayout, CellMode, CellTools, ToolKind};
 use seampilot::backend::devices::{RobotState, RobotStatus};
-use seampilot::backend::thread::{Connection, Snapshot};
 use seampilot::geometry::{Location, RobotModel};
 use seampilot::panels::PanelContext;
 use seampilot::panels::getting_started::GettingStarted;
 use seampilot::panels::top_bar::TopBar;
+use seampilot::runtime::{Connection, ProcedureKind, Snapshot};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
+use seampilot::ui::actions::Action;
+use seampilot::ui::decimate::MinMaxSeries;
+use seampilot::ui::dialogs::Dialogs;
+use seampilot::ui::live::{Link, LiveState, ProcedureRun, TimeSource};
+use seampilot::ui::prefs::Preferences;
+use seampilot::ui::strip_chart::{ChartView, StripChart, Trace};
+use seampilot::ui::theme::{self, Palette, ThemeChoice};
+use seampilot::ui::view3d::{Scene, View3d};
 
 fn harness(size: [f32; 2], ui: impl FnMut(&mut egui::Ui) + 'static) -> Harness<'static> {
     Harness::builder()
@@ -74,7 +74,7 @@ fn estop_state() -> LiveState {
         true_flange: None,
     }));
     live.procedure = Some(ProcedureRun {
-        name: "center on seam",
+        kind: ProcedureKind::CenterOnSeam,
         running: true,
         step: Some((2, 3, "measure".into())),
         progress: Some((0.4, "averaging".into())),

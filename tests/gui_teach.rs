@@ -11,19 +11,19 @@ use std::time::{Duration, Instant};
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use seampilot::app::actions::{Action, ConnectRequest};
-use seampilot::app::prefs::ScenarioRef;
 use seampilot::app::{AppOptions, SeamPilotApp};
 use seampilot::backend::cell::ToolKind;
 use seampilot::backend::devices::SeamPoint;
 use seampilot::backend::procedure::ProcedureEvent;
 use seampilot::backend::teach::journal::{JournalHeader, JournalWriter};
 use seampilot::backend::teach::{TaughtPoint, TeachEnd, TeachParams};
-use seampilot::backend::thread::Command;
 use seampilot::files::path::PathFile;
 use seampilot::geometry::Location;
 use seampilot::panels::{replay, teach};
+use seampilot::runtime::Command;
 use seampilot::sim::TimeMode;
+use seampilot::ui::actions::{Action, ConnectRequest};
+use seampilot::ui::prefs::ScenarioRef;
 
 type App = Harness<'static, SeamPilotApp>;
 
@@ -384,10 +384,10 @@ fn an_interrupted_teach_is_offered_and_recovered() {
 /// threshold). `UPDATE_SNAPSHOTS=1 cargo test --test gui_teach` rewrites them.
 #[test]
 fn plots_snapshot() {
-    use seampilot::app::theme::{self, Palette, ThemeChoice};
     use seampilot::panels::path_plots::{
         Projection, ProjectionData, ReplaySeries, projection, replay_series,
     };
+    use seampilot::ui::theme::{self, Palette, ThemeChoice};
     // A sine seam (A = 10 mm, λ = 100 mm) and stops 1.5 mm apart along it.
     let seam: Vec<[f64; 3]> = (0..=100)
         .map(|i| {
@@ -470,7 +470,7 @@ fn method_and_step_are_preferences_and_declining_moves_nothing() {
     );
     // They persist (eframe stores the preferences with serde).
     let text = serde_json::to_string(&prefs).expect("serialize");
-    let back: seampilot::app::prefs::Preferences = serde_json::from_str(&text).expect("load");
+    let back: seampilot::ui::prefs::Preferences = serde_json::from_str(&text).expect("load");
     assert_eq!(back, prefs);
     // The start carries them; declining the positioned question moves nothing.
     let before = tcp(&h);

@@ -6,9 +6,9 @@
 //! `UPDATE_SNAPSHOTS=1 cargo test --test gui_wizard_snapshots` rewrites them.
 
 use egui_kittest::Harness;
-use seampilot::app::theme::{self, Palette, ThemeChoice};
 use seampilot::panels::wizard::plots::{self, CausticCurve, CurveFit, Fig4, Fig4Point};
 use seampilot::panels::wizard::{Mark, StepItem, illustrate, stepper};
+use seampilot::ui::theme::{self, Palette, ThemeChoice};
 
 fn harness(size: [f32; 2], ui: impl FnMut(&mut egui::Ui) + 'static) -> Harness<'static> {
     Harness::builder()

@@ -11,19 +11,19 @@ use std::time::{Duration, Instant};
 use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
-use seampilot::app::live::TimeSource;
 use seampilot::app::{AppOptions, SeamPilotApp};
 use seampilot::backend::cell::ToolKind;
 use seampilot::backend::focus::FocusParams;
 use seampilot::backend::procedure::{ConfirmKind, ProcedureError};
 use seampilot::backend::tcp::TcpMethod;
-use seampilot::backend::thread::ProcedureOutcome;
 use seampilot::files::tool::ToolFile;
 use seampilot::geometry::Location;
 use seampilot::panels::focus_wizard::{self, ARM_LABEL, CHECKS};
 use seampilot::panels::tcp_wizard;
 use seampilot::panels::wizard::step_label;
+use seampilot::runtime::{ProcedureKind, ProcedureOutcome};
 use seampilot::sim::TimeMode;
+use seampilot::ui::live::TimeSource;
 
 type App = Harness<'static, SeamPilotApp>;
 
@@ -116,11 +116,11 @@ fn awaiting(a: &SeamPilotApp, kind: ConfirmKind) -> bool {
         .is_some_and(|r| r.kind == kind)
 }
 
-fn finished(a: &SeamPilotApp, name: &str) -> bool {
+fn finished(a: &SeamPilotApp, kind: ProcedureKind) -> bool {
     a.live()
         .procedure
         .as_ref()
-        .is_some_and(|p| p.name == name && !p.running)
+        .is_some_and(|p| p.kind == kind && !p.running)
 }
 
 fn tool(a: &SeamPilotApp, kind: ToolKind) -> Location {
@@ -144,7 +144,7 @@ fn run_tcp_wizard_to_its_result(h: &mut App) {
     assert_eq!(tcp_shown(h), 1);
     click(h, "Center on seam");
     run_until(h, Duration::from_secs(20), "centred", |a| {
-        finished(a, "center on seam")
+        finished(a, ProcedureKind::CenterOnSeam)
     });
     h.step();
     assert!(

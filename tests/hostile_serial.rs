@@ -7,7 +7,7 @@
 use std::time::{Duration, Instant};
 
 use seampilot::backend::devices::{MotionKind, MoveRequest};
-use seampilot::backend::serial::LinkTimings;
+use seampilot::serial::LinkTimings;
 use seampilot::sim::device::{DeviceConfig, pty_cell};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 

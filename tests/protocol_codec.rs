@@ -8,10 +8,10 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use seampilot::backend::devices::{AnalyzerInfo, DeviceError, LaserState, MotionKind, RobotStatus};
-use seampilot::backend::serial::analyzer::{
+use seampilot::serial::analyzer::{
     AnalyzerReply, AnalyzerRequest, SentenceError, decode_sentence, encode_sentence, xor_checksum,
 };
-use seampilot::backend::serial::protocol::{
+use seampilot::serial::protocol::{
     Frame, Incoming, InfoReply, LastReply, LineReader, MAX_LINE, MotionOutcome, ProtocolError,
     ReplyBody, Request, SAMPLE_LINE_BYTES, Sample, WhereReply, clean_message, crc16, decode_line,
     encode_laser, encode_line, parse_laser, parse_status,

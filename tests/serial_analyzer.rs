@@ -8,8 +8,8 @@ use std::sync::{Arc, Mutex};
 use seampilot::backend::cell::RealClock;
 use seampilot::backend::devices::{BeamAnalyzer, DeviceError};
 use seampilot::backend::devices::{MotionKind, MoveRequest};
-use seampilot::backend::serial::{AnalyzerTimings, Connector, Halves, SerialAnalyzer};
 use seampilot::backend::{Cell, ToolKind};
+use seampilot::serial::{AnalyzerTimings, Connector, Halves, SerialAnalyzer};
 use seampilot::sim::device::serve_analyzer;
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 

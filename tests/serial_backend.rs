@@ -8,9 +8,10 @@ use std::time::{Duration, Instant};
 
 use seampilot::backend::CellMode;
 use seampilot::backend::devices::MotionKind;
-use seampilot::backend::thread::{Backend, CellConfig, Command, Event, JogFrame, Snapshot};
 use seampilot::geometry::Location;
-use seampilot::sim::device::{DeviceConfig, RunningDevice, serial_config, spawn_pty};
+use seampilot::runtime::{Backend, CellConfig, CellError, Command, Event, JogFrame, Snapshot};
+use seampilot::serial::SerialConfig;
+use seampilot::sim::device::{DeviceConfig, RunningDevice, spawn_pty};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
 fn paper_without_noise() -> Scenario {
@@ -49,7 +50,7 @@ fn settled_state(b: &Backend) -> Box<Snapshot> {
 fn connect(sim: &SimCell) -> (Backend, RunningDevice) {
     let device = spawn_pty(sim, DeviceConfig::default()).expect("pty");
     let b = Backend::spawn(Box::new(|| {}));
-    let cfg = serial_config(&device.port, &sim.scenario());
+    let cfg = SerialConfig::describing(&device.port, sim.scenario().description());
     b.send(Command::Connect(CellConfig::Serial(Box::new(cfg))))
         .expect("send");
     let Event::Connected(c) = wait_for(&b, Duration::from_secs(10), |e| {
@@ -182,7 +183,7 @@ fn stop_reaches_the_line_and_discards_queued_motion() {
 #[test]
 fn a_port_that_cannot_be_opened_is_named_in_the_reason() {
     let b = Backend::spawn(Box::new(|| {}));
-    let mut cfg = seampilot::backend::serial::SerialConfig::new("/dev/seampilot-missing");
+    let mut cfg = seampilot::serial::SerialConfig::new("/dev/seampilot-missing");
     cfg.baud = 57_600;
     b.send(Command::Connect(CellConfig::Serial(Box::new(cfg))))
         .expect("send");
@@ -203,20 +204,20 @@ fn a_port_that_cannot_be_opened_is_named_in_the_reason() {
         speed_mm_s: 10.0,
     })
     .expect("send");
-    wait_for(
-        &b,
-        Duration::from_secs(5),
-        |e| matches!(e, Event::Error(m) if m.contains("no cell")),
-    );
+    wait_for(&b, Duration::from_secs(5), |e| {
+        matches!(e, Event::Error(CellError::NoCell))
+    });
 }
 
 #[test]
 fn disconnect_during_a_teach_ends_it_stops_the_robot_and_closes_the_line() {
     use seampilot::backend::ProcedureEvent;
-    use seampilot::backend::thread::ProcedureRequest;
+    use seampilot::runtime::ProcedureRequest;
     let sim = SimCell::new(paper_without_noise(), TimeMode::Real { speed: 5.0 });
     let (b, device) = connect(&sim);
-    let start = serial_config(&device.port, &sim.scenario())
+    let start = sim
+        .scenario()
+        .description()
         .layout
         .teach_start
         .expect("the scenario has a teach start");
@@ -272,10 +273,10 @@ fn a_dead_line_is_reported_once_not_at_every_snapshot() {
     let end = Instant::now() + Duration::from_secs(6);
     let mut reports = Vec::new();
     while Instant::now() < end {
-        if let Some(Event::Error(e)) = b.recv_timeout(Duration::from_millis(20))
-            && e.contains("does not answer")
+        if let Some(Event::Error(e @ CellError::RobotSilent(_))) =
+            b.recv_timeout(Duration::from_millis(20))
         {
-            reports.push(e);
+            reports.push(e.to_string());
         }
     }
     assert_eq!(reports.len(), 1, "{reports:#?}");

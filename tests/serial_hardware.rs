@@ -13,8 +13,8 @@
 use std::time::{Duration, Instant};
 
 use seampilot::backend::devices::{MotionKind, MoveRequest};
-use seampilot::backend::serial::{SerialConfig, open_serial_cell};
 use seampilot::backend::{Cell, DeviceError, StopSignal};
+use seampilot::serial::{SerialConfig, open_serial_cell};
 
 fn port(var: &str) -> String {
     std::env::var(var).unwrap_or_else(|_| panic!("set {var} to run the hardware tests"))

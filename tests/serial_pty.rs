@@ -14,12 +14,12 @@ use std::time::{Duration, Instant};
 use seampilot::backend::center::{CenterParams, center_on_seam};
 use seampilot::backend::devices::{MotionKind, MoveRequest, SeamPoint};
 use seampilot::backend::procedure::RecordingContext;
-use seampilot::backend::serial::LinkTimings;
-use seampilot::backend::serial::protocol::{
-    Frame, Incoming, LineReader, MotionOutcome, Request, code, decode_line, encode_line,
-};
 use seampilot::backend::{Cell, DeviceError, ToolKind};
 use seampilot::geometry::Location;
+use seampilot::serial::LinkTimings;
+use seampilot::serial::protocol::{
+    Frame, Incoming, LineReader, MotionOutcome, Request, code, decode_line, encode_line,
+};
 use seampilot::sim::device::{DeviceConfig, PtyCell, pty_cell, spawn_pty};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 

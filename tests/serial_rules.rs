@@ -18,14 +18,14 @@ use seampilot::backend::StopSignal;
 use seampilot::backend::devices::{
     DeviceError, MotionKind, MoveRequest, Robot, SeamSensor, SensorInfo,
 };
-use seampilot::backend::serial::protocol::{
+use seampilot::geometry::{Location, RobotModel};
+use seampilot::serial::protocol::{
     Frame, Incoming, InfoReply, LineReader, MotionOutcome, ReplyBody, Request, Sample, decode_line,
     encode_line,
 };
-use seampilot::backend::serial::{
+use seampilot::serial::{
     Connector, Halves, Link, LinkTimings, SerialConfig, SerialRobot, SerialSensor, open_cell_with,
 };
-use seampilot::geometry::{Location, RobotModel};
 
 const PORT: &str = "/dev/ttyFAKE0";
 
@@ -86,7 +86,7 @@ const HOME: [f64; 6] = [0.0, 45.0, 20.0, 0.0, 90.0, 0.0];
 
 fn home_where() -> String {
     let tcp = RobotModel::rx90().forward(&HOME).decompose().to_array();
-    seampilot::backend::serial::protocol::WhereReply {
+    seampilot::serial::protocol::WhereReply {
         tcp,
         joints: HOME,
         tool: [0.0; 6],
@@ -800,8 +800,7 @@ fn a_silent_controller_fails_the_handshake_naming_the_port() {
 #[test]
 fn a_missing_port_is_named_last() {
     let cfg = SerialConfig::new("/dev/ttyDOESNOTEXIST9");
-    let e = seampilot::backend::serial::open_serial_cell(&cfg, StopSignal::new())
-        .expect_err("no such port");
+    let e = seampilot::serial::open_serial_cell(&cfg, StopSignal::new()).expect_err("no such port");
     assert!(matches!(e, DeviceError::Unavailable { .. }), "{e:?}");
     assert!(e.to_string().ends_with(": /dev/ttyDOESNOTEXIST9"), "{e}");
 }

@@ -1,40 +1,35 @@
-//! The operator application: an [`eframe::App`] over the backend thread.
+//! The shell: the operator application, an [`eframe::App`] over the
+//! runtime thread, and the screenshot renders. It is the top of the GUI: it
+//! uses the panels and the context layer (`crate::ui`) beneath them, and
+//! nothing beneath names it.
 //!
-//! Each frame it drains the backend's events under a time budget into the
-//! [`live::LiveState`], lets the panels draw and collect the operator's
-//! [`actions::Action`]s, and then carries those out in one place
+//! Each frame it drains the runtime's events under a time budget into the
+//! [`LiveState`], lets the panels draw and collect the operator's
+//! [`Action`]s, and then carries those out in one place
 //! ([`SeamPilotApp::dispatch`]) — the only code that sends commands to the
 //! backend. It never waits for the cell. Preferences persist through
 //! eframe's storage; live data does not.
 
-pub mod actions;
-pub mod decimate;
-pub mod dialogs;
-pub mod live;
-pub mod prefs;
 pub mod screenshots;
-pub mod strip_chart;
-pub mod theme;
-pub mod view3d;
-pub mod widgets;
 pub mod wizard_shots;
 
 use std::time::{Duration, Instant};
 
 use egui::{Key, Modifiers};
 
-use crate::backend::thread::{Backend, Command, Level};
+use crate::panels::Panels;
 use crate::panels::getting_started::GettingStarted;
 use crate::panels::nav::{self, Nav};
 use crate::panels::status_strip::StatusStrip;
 use crate::panels::top_bar::{self, TopBar};
-use crate::panels::{Panel, PanelContext, Panels};
+use crate::runtime::{Backend, Command, Level};
 use crate::sim::TimeMode;
-use actions::{Action, ConnectRequest, HoldJog};
-use dialogs::Dialogs;
-use live::{Link, LiveState, Source, TimeSource};
-use prefs::Preferences;
-use theme::{Palette, ThemeChoice};
+use crate::ui::actions::{Action, ConnectRequest, HoldJog};
+use crate::ui::dialogs::Dialogs;
+use crate::ui::live::{Link, LiveState, Source, TimeSource};
+use crate::ui::prefs::Preferences;
+use crate::ui::theme::{Palette, ThemeChoice};
+use crate::ui::{Panel, PanelContext};
 
 /// How long a frame may spend draining backend events.
 pub const EVENT_BUDGET: Duration = Duration::from_millis(2);
@@ -137,7 +132,7 @@ impl SeamPilotApp {
             app.dispatch(Action::Connect(r));
             if matches!(app.live.link, Link::Disconnected { .. }) {
                 // The preferred scenario does not load any more: the paper's cell.
-                app.prefs.scenario = prefs::ScenarioRef::default();
+                app.prefs.scenario = crate::ui::prefs::ScenarioRef::default();
                 app.dispatch(Action::Connect(ConnectRequest::Simulator(
                     app.prefs.scenario.clone(),
                 )));
@@ -230,25 +225,27 @@ impl SeamPilotApp {
                     self.backend.stop();
                 }
             }
-            Action::Connect(req) => match actions::cell_config(&req, self.options.time) {
-                Ok(cfg) => {
-                    self.live
-                        .log(Level::Info, Source::Operator, format!("connect to {req}"));
-                    self.live.link = Link::Connecting {
-                        what: req.to_string(),
-                    };
-                    self.live.connect_error = None;
-                    self.send(Command::Connect(cfg));
+            Action::Connect(req) => {
+                match crate::ui::actions::cell_config(&req, self.options.time) {
+                    Ok(cfg) => {
+                        self.live
+                            .log(Level::Info, Source::Operator, format!("connect to {req}"));
+                        self.live.link = Link::Connecting {
+                            what: req.to_string(),
+                        };
+                        self.live.connect_error = None;
+                        self.send(Command::Connect(cfg));
+                    }
+                    Err(e) => {
+                        self.live.log(
+                            Level::Error,
+                            Source::Operator,
+                            format!("cannot connect to {req}: {e}"),
+                        );
+                        self.live.connect_error = Some(e.to_string());
+                    }
                 }
-                Err(e) => {
-                    self.live.log(
-                        Level::Error,
-                        Source::Operator,
-                        format!("cannot connect to {req}: {e}"),
-                    );
-                    self.live.connect_error = Some(e.to_string());
-                }
-            },
+            }
             Action::Note(level, message) => self.live.log(level, Source::Operator, message),
             Action::Show(panel) => self.prefs.panel = panel,
             Action::Archive(tool, report) => {
@@ -308,7 +305,7 @@ impl SeamPilotApp {
     pub fn frame(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         if self.applied_theme != Some(self.prefs.theme) {
-            theme::apply(&ctx, self.prefs.theme);
+            crate::ui::theme::apply(&ctx, self.prefs.theme);
             self.applied_theme = Some(self.prefs.theme);
         }
         self.keyboard_stop(&ctx);

@@ -9,15 +9,15 @@ use std::time::{Duration, Instant};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 
-use super::actions::Action;
-use super::live::TimeSource;
-use super::theme::ThemeChoice;
 use super::{AppOptions, SeamPilotApp};
 use crate::backend::devices::{MotionKind, MoveRequest, SeamReading};
-use crate::backend::thread::Command;
 use crate::geometry::Location;
 use crate::panels::Panel;
+use crate::runtime::Command;
 use crate::sim::{Scenario, SimCell, TimeMode};
+use crate::ui::actions::Action;
+use crate::ui::live::TimeSource;
+use crate::ui::theme::ThemeChoice;
 
 /// The design size of the cell PC's screen (points).
 pub const SCREEN: [f32; 2] = [1366.0, 768.0];
@@ -184,7 +184,7 @@ pub fn render_all(out: &Path) -> Result<Vec<PathBuf>, ScreenshotError> {
     ];
     for (note, target, kind) in moves {
         let app = h.state_mut();
-        app.dispatch(Action::Note(crate::backend::thread::Level::Info, note));
+        app.dispatch(Action::Note(crate::runtime::Level::Info, note));
         app.dispatch(Action::Send(Command::MoveTo {
             target,
             speed_mm_s: 100.0,
@@ -283,7 +283,7 @@ fn run_to_end(
             let state = live.procedure.as_ref().map(|p| {
                 format!(
                     "{}: running {}, step {:?}, waiting {:?}, {} events",
-                    p.name,
+                    p.kind,
                     p.running,
                     p.step,
                     p.awaiting.as_ref().map(|a| a.kind),
@@ -304,11 +304,11 @@ fn teach_and_replay(
     out: &Path,
     shoot: &mut impl FnMut(&mut Harness<'static, SeamPilotApp>, &str) -> Result<(), ScreenshotError>,
 ) -> Result<(), ScreenshotError> {
-    use crate::app::actions::ConnectRequest;
-    use crate::app::prefs::ScenarioRef;
     use crate::backend::tcp::TcpParams;
-    use crate::backend::thread::{ProcedureOutcome, ProcedureRequest};
     use crate::panels::{replay, teach};
+    use crate::runtime::{ProcedureOutcome, ProcedureRequest};
+    use crate::ui::actions::ConnectRequest;
+    use crate::ui::prefs::ScenarioRef;
     let paths = out.join(".paths");
     let _ = std::fs::remove_dir_all(&paths);
     {

@@ -17,6 +17,7 @@ use crate::panels::Panel;
 use crate::panels::focus_wizard::{self, ARM_LABEL, CHECKS};
 use crate::panels::tcp_wizard;
 use crate::panels::wizard::step_label;
+use crate::runtime::ProcedureKind;
 
 type App = Harness<'static, SeamPilotApp>;
 
@@ -53,11 +54,11 @@ fn awaiting(a: &SeamPilotApp, kind: ConfirmKind) -> bool {
         .is_some_and(|r| r.kind == kind)
 }
 
-fn finished(a: &SeamPilotApp, name: &str) -> bool {
+fn finished(a: &SeamPilotApp, kind: ProcedureKind) -> bool {
     a.live()
         .procedure
         .as_ref()
-        .is_some_and(|p| p.name == name && !p.running)
+        .is_some_and(|p| p.kind == kind && !p.running)
 }
 
 /// Click a button by its label, and let the click land.
@@ -99,7 +100,7 @@ pub fn render(
     click(h, "Next: center on seam")?;
     click(h, "Center on seam")?;
     wait(h, "center on seam", |a| {
-        finished(a, "center on seam") && idle(a)
+        finished(a, ProcedureKind::CenterOnSeam) && idle(a)
     })?;
     click(h, "Next: measure")?;
     click(h, "Start calibration")?;

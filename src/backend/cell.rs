@@ -7,10 +7,10 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
 use super::devices::{BeamAnalyzer, DeviceError, Laser, Robot, SeamSensor};
 use crate::geometry::Location;
+pub use crate::model::cell::{CellLayout, CellMode, CellTools, ToolKind};
 
 /// STOP, shared by everyone who can raise it and every device that must obey.
 /// Raising is lock-free and immediate; devices poll it while they wait.
@@ -135,50 +135,6 @@ impl Clock for RealClock {
     }
 }
 
-/// Where things are, as an operator would tell the procedures (SPEC §2: the
-/// operator positions the robot; headless runs take these from the scenario).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct CellLayout {
-    /// Assumed sensor TCP over the calibration seam, xs along it (world).
-    pub calibration_start: Option<Location>,
-    /// Assumed laser focus over the beam analyzer's measurement plane (world).
-    pub focus_start: Option<Location>,
-    /// Assumed sensor TCP at the start of the seam to teach, xs along it (world).
-    pub teach_start: Option<Location>,
-    /// The beam analyzer's measurement plane (z = 0 of this frame), as installed.
-    pub analyzer_plane: Option<Location>,
-}
-
-/// The tool definitions the controller holds (assumed until calibrated).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CellTools {
-    /// The seam sensor's TCP on the flange.
-    pub sensor: Location,
-    /// The laser focus on the flange.
-    pub laser: Location,
-}
-
-/// Which of the two tools.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ToolKind {
-    /// The seam sensor's TCP.
-    Sensor,
-    /// The laser focus.
-    Laser,
-}
-
-impl CellTools {
-    /// The tool of the given kind.
-    #[must_use]
-    pub fn get(&self, kind: ToolKind) -> Location {
-        match kind {
-            ToolKind::Sensor => self.sensor,
-            ToolKind::Laser => self.laser,
-        }
-    }
-}
-
 /// The nearest point of a true seam (simulator truth).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeamProximity {
@@ -208,21 +164,6 @@ pub trait GroundTruth: Send {
     fn nearest_seam(&self, p_world: &Vector3<f64>) -> Option<SeamProximity>;
     /// The nearest point on one workpiece's seam to `p_world`.
     fn nearest_seam_on(&self, workpiece: usize, p_world: &Vector3<f64>) -> Option<SeamProximity>;
-}
-
-/// Simulator or hardware, for the top bar and the reports.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum CellMode {
-    /// The built-in simulator on a scenario.
-    Simulator {
-        /// The scenario's name (or file).
-        scenario: String,
-    },
-    /// The real cell over serial lines.
-    Hardware {
-        /// The controller's port.
-        port: String,
-    },
 }
 
 /// Everything a procedure may use.

@@ -5,38 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{Joints, KinematicsError, Location, RobotModel};
-
-/// A seam position measured by the sensor, in the sensor frame (SPEC §1).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SeamPoint {
-    /// Along the seam; computed as zs / tan α by the controller (mm).
-    pub xs_mm: f64,
-    /// Across the seam (mm).
-    pub ys_mm: f64,
-    /// Toward the product, along the sensor's optical axis (mm).
-    pub zs_mm: f64,
-    /// Rotation about xs between ys and the product surface (deg); after
-    /// `loc : rx(ρs)` the sensor reads 0.
-    pub rho_deg: f64,
-}
-
-impl SeamPoint {
-    /// The seam point as a location in the sensor frame:
-    /// `trans(xs, ys, zs) : rx(ρs)` (the paper's tracking step 3).
-    #[must_use]
-    pub fn as_location(&self) -> Location {
-        Location::translation(self.xs_mm, self.ys_mm, self.zs_mm) * Location::rx(self.rho_deg)
-    }
-
-    /// Every number finite?
-    #[must_use]
-    pub fn is_finite(&self) -> bool {
-        self.xs_mm.is_finite()
-            && self.ys_mm.is_finite()
-            && self.zs_mm.is_finite()
-            && self.rho_deg.is_finite()
-    }
-}
+pub use crate::model::seam::SeamPoint;
 
 /// One sensor reading: a seam point, or *seam lost*.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -7,52 +7,16 @@
 //! reachable within the joint limits (straight lines are sampled, so a line
 //! through a singularity or out of reach is refused, not started).
 
-use serde::{Deserialize, Serialize};
-
 use super::devices::{
     DeviceError, MotionKind, MoveOrigin, MoveReport, MoveRequest, Robot, RobotState,
 };
 use crate::geometry::{Joints, KinematicsError, Location, RobotModel};
+pub use crate::model::cell::SafetyLimits;
 
 /// The highest Cartesian speed any cell may be configured for (mm/s): far
 /// above an RX90's, below what would make every timing meaningless. The
 /// scenario bounds (`crate::sim::bounds`) take it from here.
 pub const MAX_SPEED_MM_S: f64 = 5000.0;
-
-/// The limits the guard enforces.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SafetyLimits {
-    /// Lower corner of the TCP workspace box (world, mm).
-    pub workspace_min_mm: [f64; 3],
-    /// Upper corner of the TCP workspace box (world, mm).
-    pub workspace_max_mm: [f64; 3],
-    /// Highest Cartesian TCP speed (mm/s): 250 while anyone may be in the cell.
-    pub max_speed_mm_s: f64,
-    /// Longest straight step of an automatic or guided move (mm).
-    pub max_auto_step_mm: f64,
-    /// Largest reorientation of an automatic or guided move (deg).
-    pub max_auto_rotation_deg: f64,
-    /// Spacing of the reachability samples along a straight line (mm).
-    pub path_check_step_mm: f64,
-    /// Largest joint change between two path samples before the line is
-    /// judged to pass a singularity or change configuration (deg).
-    pub max_joint_jump_deg: f64,
-}
-
-impl Default for SafetyLimits {
-    fn default() -> Self {
-        Self {
-            workspace_min_mm: [-1000.0, -1000.0, -700.0],
-            workspace_max_mm: [1000.0, 1000.0, 1100.0],
-            max_speed_mm_s: 250.0,
-            max_auto_step_mm: 60.0,
-            max_auto_rotation_deg: 45.0,
-            path_check_step_mm: 5.0,
-            max_joint_jump_deg: 30.0,
-        }
-    }
-}
 
 /// Why a controller is not enabled, in words.
 fn not_enabled_reason(estop: bool, fault: Option<&str>) -> String {

@@ -1,5 +1,7 @@
 //! The backend: the cell's device traits, the safety guard, the procedures
-//! (calibrations, teaching, replay) and the thread that owns the cell.
+//! (calibrations, teaching, replay) and the typed requests that start them.
+//! Above it, `crate::runtime` owns a cell on a thread; below it, `crate::model`
+//! holds the data every layer speaks.
 //! Procedures are generic over the traits; none knows whether the cell is simulated.
 
 pub mod cell;
@@ -9,10 +11,9 @@ pub mod focus;
 pub mod guard;
 pub mod motion;
 pub mod procedure;
-pub mod serial;
+pub mod request;
 pub mod tcp;
 pub mod teach;
-pub mod thread;
 
 pub use cell::{Cell, CellLayout, CellMode, CellTools, Clock, StopSignal, ToolKind};
 pub use devices::{

@@ -384,12 +384,19 @@ pub fn run_safely<T>(
         Err(e) => {
             // Best effort: the halt is attempted even if a device is gone;
             // the procedure's own error is the one reported.
-            if let Err(halt) = cell.halt() {
-                ctx.emit(ProcedureEvent::Log {
-                    message: format!("while stopping the cell after an error: {halt}"),
-                });
-            }
+            halt_reporting(cell, ctx);
             Err(e)
         }
+    }
+}
+
+/// Halt the cell after a procedure error; a halt that fails too is logged
+/// (the procedure's own error stays the one returned, but the operator must
+/// know the robot or the laser may not have stopped).
+pub fn halt_reporting(cell: &mut Cell, ctx: &mut dyn ProcedureContext) {
+    if let Err(halt) = cell.halt() {
+        ctx.emit(ProcedureEvent::Log {
+            message: format!("while stopping the cell after an error: {halt}"),
+        });
     }
 }

@@ -23,13 +23,13 @@ use crate::backend::tcp::error_table::{ErrorModel, ErrorTableParams, error_table
 pub use crate::backend::tcp::monte_carlo::{McRun, McSummary, summarise};
 use crate::backend::tcp::monte_carlo::{flange_sigma, run_parallel};
 use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport, calibrate_tcp};
-use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::backend::{Cell, ToolKind};
 use crate::cli::common::{Answer, Session};
 use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::output::OutputTarget;
 use crate::files::tool::{CalibrationRecord, CausticRecord, ToolFile};
 use crate::geometry::Location;
+use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::sim::{Scenario, SimCell, TimeMode};
 
 /// Speed of the operator's move to the start pose (mm/s).

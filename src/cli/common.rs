@@ -13,10 +13,10 @@ use std::path::Path;
 use anyhow::Context;
 use clap::Args;
 
-use crate::backend::serial::{SerialConfig, open_serial_cell};
 use crate::backend::{Cell, StopSignal};
 use crate::cli::progress::{PROGRESS_EVERY, ProgressLine};
 use crate::files::output::OutputTarget;
+use crate::serial::{SerialConfig, open_serial_cell};
 use crate::sim::{Scenario, SimCell, TimeMode};
 
 /// Which cell a subcommand runs on.
@@ -62,7 +62,7 @@ impl CellArgs {
                     anyhow::bail!("--seed applies to the simulator only, not with --port");
                 }
                 let mut cfg = match description {
-                    Some(s) => crate::sim::device::serial_config(port, &load_scenario(s)?),
+                    Some(s) => SerialConfig::describing(port, load_scenario(s)?.description()),
                     None => SerialConfig::new(port),
                 };
                 cfg.baud = self.baud;
@@ -149,7 +149,7 @@ pub enum Answer {
 /// the same thread owns the cell, the same STOP, the same guard. Commands
 /// are sent and waited for; confirmations are answered by an explicit policy.
 pub struct Session {
-    backend: crate::backend::thread::Backend,
+    backend: crate::runtime::Backend,
     answer: Answer,
     verbose: bool,
     /// The cell's mode (simulator or hardware), for reports.
@@ -164,7 +164,7 @@ pub struct Session {
 impl Session {
     /// Hand the opened cell to a backend thread.
     pub fn start(opened: OpenedCell, answer: Answer, verbose: bool) -> anyhow::Result<Self> {
-        use crate::backend::thread::{Backend, Command, Event};
+        use crate::runtime::{Backend, Command, Event};
         let scenario = opened.sim.as_ref().map(SimCell::scenario);
         let backend = Backend::spawn_with_cell(opened.cell, scenario, Box::new(|| {}));
         backend.send(Command::StreamSensor(false))?;
@@ -188,8 +188,8 @@ impl Session {
 
     /// Send commands and wait until the backend has done them all; the
     /// first error it reports is returned.
-    pub fn command(&self, cmds: Vec<crate::backend::thread::Command>) -> anyhow::Result<()> {
-        use crate::backend::thread::Event;
+    pub fn command(&self, cmds: Vec<crate::runtime::Command>) -> anyhow::Result<()> {
+        use crate::runtime::Event;
         for c in cmds {
             self.backend.send(c)?;
         }
@@ -224,7 +224,7 @@ impl Session {
         what: &str,
     ) -> anyhow::Result<()> {
         use crate::backend::devices::MotionKind;
-        use crate::backend::thread::Command;
+        use crate::runtime::Command;
         let target = target.ok_or_else(|| anyhow::anyhow!("the cell's layout gives no {what}"))?;
         self.command(vec![
             Command::SelectTool(kind),
@@ -241,13 +241,13 @@ impl Session {
     /// Run a procedure; returns its result and every event it emitted.
     pub fn run(
         &self,
-        request: crate::backend::thread::ProcedureRequest,
+        request: crate::runtime::ProcedureRequest,
     ) -> anyhow::Result<(
-        Result<crate::backend::thread::ProcedureOutcome, crate::backend::ProcedureError>,
+        Result<crate::runtime::ProcedureOutcome, crate::backend::ProcedureError>,
         Vec<crate::backend::ProcedureEvent>,
     )> {
         use crate::backend::procedure::ConfirmKind;
-        use crate::backend::thread::{Command, Event};
+        use crate::runtime::{Command, Event};
         self.backend.send(Command::Start(request))?;
         let mut events = Vec::new();
         let started = std::time::Instant::now();

@@ -25,12 +25,12 @@ use crate::backend::teach::{
     PathAccuracy, ReplayParams, ReplayReport, TeachEnd, TeachMethod, TeachOptions, TeachParams,
     TeachReport, build_path, journal, teach,
 };
-use crate::backend::thread::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::files::input::{MAX_INPUT_BYTES, check_input_file, read_text_limited};
 use crate::files::output::OutputTarget;
 use crate::files::path::PathFile;
 use crate::files::tool::ToolFile;
 use crate::geometry::Location;
+use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::sim::{SimCell, TimeMode};
 
 /// Speed of the operator's positioning move (mm/s).

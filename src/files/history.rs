@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 
 use super::FileError;
 use super::tool::{CalibrationRecord, ToolFile};
-use crate::backend::cell::ToolKind;
 use crate::geometry::Location;
+use crate::model::ToolKind;
 
 /// The schema name every history entry carries.
 pub const HISTORY_SCHEMA: &str = "seampilot.history";

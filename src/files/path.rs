@@ -4,9 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::devices::SeamPoint;
-use crate::backend::teach::TeachEnd;
 use crate::geometry::Location;
+use crate::model::SeamPoint;
+use crate::model::TeachEnd;
 
 /// The schema name every path file carries.
 pub const PATH_SCHEMA: &str = "seampilot.path";

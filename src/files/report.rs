@@ -10,8 +10,8 @@ use std::fmt::Write as _;
 use serde_json::Value;
 
 use super::history::{HistoryEntry, drift, human_date};
-use crate::backend::cell::ToolKind;
 use crate::geometry::Location;
+use crate::model::ToolKind;
 
 /// Width and height of a plot (CSS px; printed at 96 per inch).
 const PLOT_W: f64 = 330.0;

@@ -4,10 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::cell::ToolKind;
-use crate::backend::focus::caustic::{CausticAxes, CausticFit};
-use crate::backend::focus::scan::Caustic;
 use crate::geometry::Location;
+use crate::model::ToolKind;
+use crate::model::{CausticAxes, CausticFit};
 
 /// The schema name every tool file carries.
 pub const TOOL_SCHEMA: &str = "seampilot.tool";
@@ -90,32 +89,6 @@ pub struct PlaneRecord {
     pub fit_d_um: f64,
     /// The beam centroid in the analyzer plane (mm).
     pub centroid_mm: [f64; 2],
-}
-
-impl CausticRecord {
-    /// The record of a measured caustic.
-    #[must_use]
-    pub fn of(c: &Caustic) -> Self {
-        Self {
-            orientation: c.orientation.clone(),
-            angles_deg: c.angles_deg,
-            iteration: c.iteration,
-            fit: c.fit,
-            axes: c.axes,
-            planes: c
-                .planes
-                .iter()
-                .map(|p| PlaneRecord {
-                    s_mm: p.s_mm,
-                    z_mm: p.z_mm,
-                    d4s_um: p.d4s_um,
-                    d_um: p.d_um,
-                    fit_d_um: c.fit.d_at_um(p.s_mm),
-                    centroid_mm: p.centroid_mm,
-                })
-                .collect(),
-        }
-    }
 }
 
 impl ToolFile {

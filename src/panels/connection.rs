@@ -5,14 +5,14 @@
 use egui::{Button, ComboBox, RichText, ScrollArea, TextEdit, Vec2};
 
 use super::PanelContext;
-use crate::app::actions::{Action, ConnectRequest};
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::live::Link;
-use crate::app::prefs::{ScenarioRef, SourceKind};
-use crate::app::theme::Status;
-use crate::app::widgets::{card, card_sized, muted, pill};
-use crate::backend::thread::Command;
+use crate::runtime::Command;
 use crate::sim::scenario::SHIPPED;
+use crate::ui::actions::{Action, ConnectRequest};
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::live::Link;
+use crate::ui::prefs::{ScenarioRef, SourceKind};
+use crate::ui::theme::Status;
+use crate::ui::widgets::{card, card_sized, muted, pill};
 
 /// The baud rates offered.
 pub const BAUD_RATES: [u32; 7] = [9_600, 19_200, 38_400, 57_600, 115_200, 230_400, 460_800];

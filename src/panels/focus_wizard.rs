@@ -20,19 +20,19 @@ use super::wizard::{
     illustrate, iteration_grid, notice, step_header, tool_grid, um_row,
 };
 use super::{Panel, PanelContext};
-use crate::app::actions::Action;
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::live::LiveState;
-use crate::app::theme::{Palette, Status};
-use crate::app::widgets::{muted, num, pill};
 use crate::backend::cell::ToolKind;
 use crate::backend::focus::{FocusMethod, FocusParams};
 use crate::backend::procedure::{ConfirmKind, ConfirmRequest, ProcedureError};
-use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
 use crate::geometry::Location;
+use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
+use crate::ui::actions::Action;
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::live::LiveState;
+use crate::ui::theme::{Palette, Status};
+use crate::ui::widgets::{muted, num, pill};
 
 /// The procedure's name (`ProcedureRequest::CalibrateFocus(..).name()`).
-pub const PROCEDURE: &str = "laser-focus calibration";
+pub const PROCEDURE: ProcedureKind = ProcedureKind::CalibrateFocus;
 /// The save dialog's purpose.
 pub const SAVE_DIALOG: &str = "focus-wizard.save";
 /// The label of the button that arms the laser.

@@ -7,7 +7,7 @@
 use egui::{Align, Align2, FontId, Frame, Layout, Margin, RichText, Sense, Stroke, Vec2};
 
 use super::{Panel, PanelContext};
-use crate::app::actions::Action;
+use crate::ui::actions::Action;
 
 /// One step of the workflow.
 #[derive(Clone, Copy, Debug)]
@@ -106,7 +106,7 @@ impl GettingStarted {
 
 /// Is step `i` a calibration whose tool in the cell is no longer the
 /// assumed one (accepted from its wizard, or set on the Tools panel)?
-fn calibrated(live: &crate::app::live::LiveState, i: usize) -> bool {
+fn calibrated(live: &crate::ui::live::LiveState, i: usize) -> bool {
     let (Some(assumed), Some(s)) = (live.assumed_tools.as_ref(), live.snapshot.as_ref()) else {
         return false;
     };
@@ -121,7 +121,7 @@ fn calibrated(live: &crate::app::live::LiveState, i: usize) -> bool {
 }
 
 /// A done step: a tick in a green circle (named "TITLE: done").
-fn tick(ui: &mut egui::Ui, p: &crate::app::theme::Palette, title: &str) {
+fn tick(ui: &mut egui::Ui, p: &crate::ui::theme::Palette, title: &str) {
     let (rect, response) = ui.allocate_exact_size(Vec2::splat(20.0), Sense::hover());
     let name = format!("{title}: done");
     response.widget_info(move || {
@@ -136,7 +136,7 @@ fn tick(ui: &mut egui::Ui, p: &crate::app::theme::Palette, title: &str) {
 }
 
 /// A step number in a circle, filled when the step can be opened.
-fn number(ui: &mut egui::Ui, p: &crate::app::theme::Palette, n: usize, linked: bool) {
+fn number(ui: &mut egui::Ui, p: &crate::ui::theme::Palette, n: usize, linked: bool) {
     let (rect, _) = ui.allocate_exact_size(Vec2::splat(20.0), Sense::hover());
     let painter = ui.painter();
     if linked {

@@ -15,10 +15,10 @@ use egui::{Grid, RichText, Vec2};
 use egui_plot::{Line, Plot, PlotPoints, Points};
 
 use super::PanelContext;
-use crate::app::theme::Status;
-use crate::app::widgets::{card_sized, muted};
 use crate::backend::cell::ToolKind;
 use crate::files::history::{History, data_folder, drift, history_folder, human_date};
+use crate::ui::theme::Status;
+use crate::ui::widgets::{card_sized, muted};
 
 /// Where the loaded history is shared with the wizards (egui temp data).
 const SHARED_ID: &str = "seampilot.history.shared";

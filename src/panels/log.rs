@@ -6,11 +6,11 @@ use egui::{Button, RichText, TextEdit};
 
 use super::PanelContext;
 use super::status_strip::level_status;
-use crate::app::actions::Action;
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::live::LogEntry;
-use crate::app::widgets::{clock_time, muted};
-use crate::backend::thread::Level;
+use crate::runtime::Level;
+use crate::ui::actions::Action;
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::live::LogEntry;
+use crate::ui::widgets::{clock_time, muted};
 
 const SAVE_DIALOG: &str = "log.save";
 

@@ -4,8 +4,8 @@
 use egui::{Align, Button, Layout, RichText, Vec2};
 
 use super::{Panel, PanelContext};
-use crate::app::actions::Action;
-use crate::app::theme::ThemeChoice;
+use crate::ui::actions::Action;
+use crate::ui::theme::ThemeChoice;
 
 /// Width of the navigation (points).
 pub const WIDTH: f32 = 168.0;

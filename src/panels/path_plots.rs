@@ -10,7 +10,7 @@ use egui_plot::{
     uniform_grid_spacer,
 };
 
-use crate::app::theme::Palette;
+use crate::ui::theme::Palette;
 
 /// Label–value pairs, two to a row, values in monospace with their units:
 /// a compact read-out for the panels' side columns.

@@ -9,16 +9,16 @@ use std::time::Duration;
 use egui::{Button, Layout, RichText, Slider, TextEdit, Vec2};
 
 use super::PanelContext;
-use crate::app::actions::{Action, HoldJog};
-use crate::app::strip_chart::{ChartView, StripChart, Trace};
-use crate::app::theme::{Palette, Status};
-use crate::app::view3d::{Camera, Scene, View3d};
-use crate::app::widgets::{card_sized, muted, num, pill, readout, value_cell};
 use crate::backend::cell::ToolKind;
 use crate::backend::center::CenterParams;
 use crate::backend::devices::MotionKind;
-use crate::backend::thread::{Command, JogFrame, Level, ProcedureRequest};
 use crate::geometry::expr;
+use crate::runtime::{Command, JogFrame, Level, ProcedureRequest};
+use crate::ui::actions::{Action, HoldJog};
+use crate::ui::strip_chart::{ChartView, StripChart, Trace};
+use crate::ui::theme::{Palette, Status};
+use crate::ui::view3d::{Camera, Scene, View3d};
+use crate::ui::widgets::{card_sized, muted, num, pill, readout, value_cell};
 
 /// Jog steps for translations (mm).
 pub const STEPS_MM: [f64; 4] = [0.01, 0.1, 1.0, 10.0];

@@ -14,21 +14,21 @@ use egui::{Button, RichText, Vec2};
 use super::PanelContext;
 use super::path_plots::{ReplaySeries, facts, replay_series};
 use super::teach::TeachPanel;
-use crate::app::actions::Action;
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::live::RunFollower;
-use crate::app::theme::Status;
-use crate::app::widgets::{card_sized, muted, num, pill, stop_button};
 use crate::backend::cell::ToolKind;
 use crate::backend::devices::MotionKind;
 use crate::backend::procedure::ProcedureEvent;
 use crate::backend::teach::{ReplayCriterion, ReplayParams, ReplayReport};
-use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
 use crate::files::path::PathFile;
 use crate::geometry::Location;
+use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
+use crate::ui::actions::Action;
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::live::RunFollower;
+use crate::ui::theme::Status;
+use crate::ui::widgets::{card_sized, muted, num, pill, stop_button};
 
 /// The backend's name of the replay procedure.
-pub const REPLAY_NAME: &str = "replay";
+pub const REPLAY_NAME: ProcedureKind = ProcedureKind::Replay;
 /// The dialog purpose of "Load path…".
 pub const LOAD_DIALOG: &str = "replay.load";
 /// The choice of the path just taught.
@@ -456,7 +456,7 @@ impl ReplayPanel {
         });
     }
 
-    fn plots(&self, ui: &mut egui::Ui, p: &crate::app::theme::Palette, size: Vec2) {
+    fn plots(&self, ui: &mut egui::Ui, p: &crate::ui::theme::Palette, size: Vec2) {
         let laser = self.report.as_ref().is_some_and(|r| r.focus.is_some());
         ui.horizontal(|ui| {
             if laser {

@@ -5,9 +5,9 @@
 use egui::{Align, Layout, RichText};
 
 use super::PanelContext;
-use crate::app::theme::Status;
-use crate::app::widgets::{clock_time, muted};
-use crate::backend::thread::Level;
+use crate::runtime::Level;
+use crate::ui::theme::Status;
+use crate::ui::widgets::{clock_time, muted};
 
 /// The status strip (stateless).
 #[derive(Debug, Default)]

@@ -19,21 +19,21 @@ use super::wizard::{
     illustrate, iteration_grid, notice, step_header, tool_grid, um_row,
 };
 use super::{Panel, PanelContext};
-use crate::app::actions::Action;
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::theme::{Palette, Status};
-use crate::app::widgets::{muted, num, pill};
 use crate::backend::cell::ToolKind;
 use crate::backend::center::CenterParams;
 use crate::backend::procedure::ConfirmKind;
 use crate::backend::tcp::{TcpMethod, TcpParams};
-use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
 use crate::geometry::Location;
+use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
+use crate::ui::actions::Action;
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::theme::{Palette, Status};
+use crate::ui::widgets::{muted, num, pill};
 
 /// The procedure's name (`ProcedureRequest::CalibrateTcp(..).name()`).
-pub const PROCEDURE: &str = "sensor TCP calibration";
+pub const PROCEDURE: ProcedureKind = ProcedureKind::CalibrateTcp;
 /// The name of center on seam.
-const CENTER: &str = "center on seam";
+const CENTER: ProcedureKind = ProcedureKind::CenterOnSeam;
 /// The save dialog's purpose.
 pub const SAVE_DIALOG: &str = "tcp-wizard.save";
 
@@ -332,7 +332,7 @@ fn not_yet(ui: &mut egui::Ui, p: &Palette) {
 
 #[allow(clippy::too_many_arguments)]
 fn step_items(
-    live: &crate::app::live::LiveState,
+    live: &crate::ui::live::LiveState,
     phase: &Phase<'_>,
     cphase: &Phase<'_>,
     view: Option<&TcpView>,

@@ -10,7 +10,7 @@
 //! simulator the accuracy against the true seam) and saving the path.
 //!
 //! Every stored location is journalled next to the saved paths
-//! ([`crate::app::prefs::Preferences::paths_folder`]); a journal left by a
+//! ([`crate::ui::prefs::Preferences::paths_folder`]); a journal left by a
 //! teach that was never saved (the program died, or the operator moved on)
 //! is offered for recovery when the panel shows.
 
@@ -24,24 +24,24 @@ use nalgebra::Vector3;
 
 use super::PanelContext;
 use super::path_plots::{Projection, ProjectionData, facts, projection};
-use crate::app::actions::Action;
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::live::RunFollower;
-use crate::app::theme::{Palette, Status};
-use crate::app::view3d::{Camera, Scene, View3d};
-use crate::app::widgets::{card_sized, muted, num, pill, stop_button};
 use crate::backend::cell::ToolKind;
 use crate::backend::devices::{MotionKind, SeamPoint};
 use crate::backend::procedure::{ConfirmKind, ProcedureEvent};
 use crate::backend::teach::{
     TaughtPoint, TeachMethod, TeachParams, TeachReport, build_path, journal,
 };
-use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
 use crate::files::path::PathFile;
 use crate::geometry::Location;
+use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
+use crate::ui::actions::Action;
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::live::RunFollower;
+use crate::ui::theme::{Palette, Status};
+use crate::ui::view3d::{Camera, Scene, View3d};
+use crate::ui::widgets::{card_sized, muted, num, pill, stop_button};
 
 /// The backend's name of the teach procedure.
-pub const TEACH_NAME: &str = "seam teaching";
+pub const TEACH_NAME: ProcedureKind = ProcedureKind::Teach;
 /// The dialog purpose of "Save as…".
 pub const SAVE_DIALOG: &str = "teach.save";
 /// The button that moves the sensor to the teach start (asks first).

@@ -6,14 +6,14 @@
 use egui::{Button, DragValue, Grid, RichText, TextEdit, Vec2};
 
 use super::PanelContext;
-use crate::app::actions::Action;
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::theme::Status;
-use crate::app::widgets::{card_sized, muted, num, pill};
 use crate::backend::cell::ToolKind;
-use crate::backend::thread::{Command, Level};
 use crate::files::tool::{CalibrationRecord, ToolFile};
 use crate::geometry::Location;
+use crate::runtime::{Command, Level};
+use crate::ui::actions::Action;
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::theme::Status;
+use crate::ui::widgets::{card_sized, muted, num, pill};
 
 /// Names of the six `trans` values and their units.
 const FIELDS: [(&str, &str); 6] = [

@@ -5,13 +5,13 @@
 use egui::{Align, Layout, RichText, Vec2};
 
 use super::{Panel, PanelContext};
-use crate::app::actions::Action;
-use crate::app::live::Link;
-use crate::app::theme::{Palette, Status, ThemeChoice};
-use crate::app::widgets::{pill, stop_button};
 use crate::backend::cell::ToolKind;
 use crate::backend::procedure::ConfirmKind;
-use crate::backend::thread::Command;
+use crate::runtime::Command;
+use crate::ui::actions::Action;
+use crate::ui::live::Link;
+use crate::ui::theme::{Palette, Status, ThemeChoice};
+use crate::ui::widgets::{pill, stop_button};
 
 /// Height of the top bar (points).
 pub const HEIGHT: f32 = 52.0;
@@ -94,7 +94,7 @@ fn status_items(ui: &mut egui::Ui, cx: &mut PanelContext<'_>, bar: &Palette) {
             ui,
             &bar,
             Status::Info,
-            &format!("Running: {}{step}", p.name),
+            &format!("Running: {}{step}", p.kind),
         );
         if let Some((f, _)) = p.progress {
             ui.add(egui::ProgressBar::new(f as f32).desired_width(90.0));

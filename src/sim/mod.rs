@@ -32,6 +32,7 @@ use crate::backend::cell::{
 use crate::backend::devices::{DeviceError, RobotStatus};
 use crate::backend::guard::SafetyGuard;
 use crate::geometry::{Joints, Location, RobotModel};
+use crate::model::CellDescription;
 use workpiece::SeamShape;
 
 /// Lock a mutex, recovering the data if a panicking thread poisoned it (the
@@ -367,6 +368,24 @@ pub fn seam_frame(p: &Vector3<f64>, t: &Vector3<f64>, n: &Vector3<f64>) -> Locat
     let x = (t - z * t.dot(&z)).normalize();
     let y = z.cross(&x);
     Location::from_parts(*p, Matrix3::from_columns(&[x, y, z]))
+}
+
+impl Scenario {
+    /// The cell this scenario describes, as a serial cell is told it: the
+    /// robot's model, the guard's limits, the assumed tools and the layout
+    /// (`seampilot sim-device` runs the same scenario behind the line).
+    #[must_use]
+    pub fn description(&self) -> CellDescription {
+        CellDescription {
+            model: self.robot.model.clone(),
+            safety: self.safety.clone(),
+            tools: CellTools {
+                sensor: self.sensor_tool.assumed,
+                laser: self.laser_tool.assumed,
+            },
+            layout: layout_of(self),
+        }
+    }
 }
 
 /// Operator hints from a scenario: its `[start]` poses, else the obvious

@@ -281,3 +281,30 @@ pub fn distance_sigma_mm(c: &Caustic, plane: &Location, e: &Vector3<f64>) -> f64
     let n = plane.z_axis();
     (c.fit.s0_sigma_um * 1e-3 * Vector3::z().dot(&n) / e.dot(&n)).abs()
 }
+
+/// The tool file keeps every measured caustic with its planes.
+impl crate::files::tool::CausticRecord {
+    /// The record of a measured caustic.
+    #[must_use]
+    pub fn of(c: &Caustic) -> Self {
+        Self {
+            orientation: c.orientation.clone(),
+            angles_deg: c.angles_deg,
+            iteration: c.iteration,
+            fit: c.fit,
+            axes: c.axes,
+            planes: c
+                .planes
+                .iter()
+                .map(|p| crate::files::tool::PlaneRecord {
+                    s_mm: p.s_mm,
+                    z_mm: p.z_mm,
+                    d4s_um: p.d4s_um,
+                    d_um: p.d_um,
+                    fit_d_um: c.fit.d_at_um(p.s_mm),
+                    centroid_mm: p.centroid_mm,
+                })
+                .collect(),
+        }
+    }
+}

@@ -49,6 +49,7 @@ use super::procedure::{
 };
 use crate::files::path::{PathFile, PathMeta, PathPoint, PathTool};
 use crate::geometry::Location;
+pub use crate::model::seam::TeachEnd;
 use session::{Finish, Session};
 
 /// Which teaching algorithm.
@@ -321,41 +322,6 @@ impl TeachParams {
             }
         }
         Ok(())
-    }
-}
-
-/// Why teaching ended (every one of them keeps what was taught).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TeachEnd {
-    /// The sensor lost the seam: its end, or a gap in it.
-    SeamLost,
-    /// The length limit was reached.
-    LengthLimit,
-    /// The operator pressed STOP.
-    Stopped,
-    /// The operator aborted.
-    Aborted,
-    /// The next location cannot be reached: out of reach, a joint limit, or
-    /// beyond the guard's limits for automatic motion.
-    Unreachable,
-    /// The journal could not be written; teaching stopped so that nothing
-    /// taught goes unrecorded.
-    JournalFailed,
-}
-
-impl TeachEnd {
-    /// A short phrase for reports.
-    #[must_use]
-    pub fn describe(self) -> &'static str {
-        match self {
-            TeachEnd::SeamLost => "seam lost (end of the seam, or a gap)",
-            TeachEnd::LengthLimit => "length limit reached",
-            TeachEnd::Stopped => "stopped by the operator",
-            TeachEnd::Aborted => "aborted by the operator",
-            TeachEnd::Unreachable => "the next location cannot be reached",
-            TeachEnd::JournalFailed => "the journal could not be written",
-        }
     }
 }
 

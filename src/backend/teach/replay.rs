@@ -28,6 +28,7 @@ use crate::backend::cell::{Cell, ToolKind};
 use crate::backend::devices::{DeviceError, MoveRequest, SeamPoint};
 use crate::backend::procedure::{
     ConfirmKind, ConfirmRequest, During, ProcedureContext, ProcedureError, ProcedureEvent,
+    halt_reporting,
 };
 use crate::files::path::PathFile;
 use crate::geometry::Location;
@@ -346,7 +347,7 @@ pub fn replay(
         {
             Ok(r) => moves += r.moves,
             Err(e) => {
-                let _ = cell.halt();
+                halt_reporting(cell, ctx);
                 return Err(e);
             }
         }
@@ -360,7 +361,7 @@ pub fn replay(
             .robot
             .move_to(&MoveRequest::linear(target, p.speed_mm_s))
         {
-            let _ = cell.halt();
+            halt_reporting(cell, ctx);
             return Err(ProcedureError::device(what, e));
         }
         moves += 1;
@@ -418,7 +419,7 @@ pub fn replay(
                     break;
                 }
                 Err(e) => {
-                    let _ = cell.halt();
+                    halt_reporting(cell, ctx);
                     return Err(ProcedureError::device(format!("moving to location {i}"), e));
                 }
             }

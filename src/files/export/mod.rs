@@ -420,8 +420,8 @@ fn trans_text(t: &[f64; 6]) -> String {
 
 fn tool_header(t: &ToolFile) -> Vec<String> {
     let kind = match t.kind {
-        Some(crate::backend::cell::ToolKind::Sensor) => " (seam sensor)",
-        Some(crate::backend::cell::ToolKind::Laser) => " (laser focus)",
+        Some(crate::model::ToolKind::Sensor) => " (seam sensor)",
+        Some(crate::model::ToolKind::Laser) => " (laser focus)",
         None => "",
     };
     let mut h = vec![

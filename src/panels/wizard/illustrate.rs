@@ -12,7 +12,7 @@
 use egui::epaint::PathStroke;
 use egui::{Align2, Color32, FontId, Pos2, Response, Sense, Shape, Stroke, Ui, Vec2, pos2, vec2};
 
-use crate::app::theme::Palette;
+use crate::ui::theme::Palette;
 
 /// Width of the design grid.
 const W: f32 = 320.0;

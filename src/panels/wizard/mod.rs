@@ -14,17 +14,17 @@ use egui::{
 };
 
 use super::PanelContext;
-use crate::app::actions::Action;
-use crate::app::dialogs::{DialogKind, DialogSpec};
-use crate::app::live::{LiveState, ProcedureRun};
-use crate::app::theme::{Palette, Status};
-use crate::app::widgets::{card_sized, muted, num};
 use crate::backend::cell::ToolKind;
 use crate::backend::devices::MotionKind;
 use crate::backend::procedure::{ConfirmRequest, ProcedureError};
-use crate::backend::thread::{Command, Level, ProcedureOutcome, ProcedureRequest};
 use crate::files::tool::{CalibrationRecord, ToolFile};
 use crate::geometry::Location;
+use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
+use crate::ui::actions::Action;
+use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::live::{LiveState, ProcedureRun};
+use crate::ui::theme::{Palette, Status};
+use crate::ui::widgets::{card_sized, muted, num};
 use reports::IterationRow;
 
 /// The "accept and save" step's column below the accept row, shared by both
@@ -181,7 +181,7 @@ impl PreflightLine {
     /// `depth_mm` the scan depth at every pose (the focus's caustics).
     pub fn refresh(
         slot: &mut Option<Self>,
-        live: &crate::app::live::LiveState,
+        live: &crate::ui::live::LiveState,
         tool: ToolKind,
         method: crate::backend::tcp::TcpMethod,
         angles: [f64; 3],
@@ -355,7 +355,7 @@ impl Phase<'_> {
 /// its result stays on screen whatever runs next.
 #[derive(Debug)]
 pub struct RunTracker {
-    name: &'static str,
+    kind: ProcedureKind,
     /// `live.runs` when the panel sent its start: the next run of
     /// this name is the panel's own.
     pending: Option<u64>,
@@ -363,19 +363,19 @@ pub struct RunTracker {
 }
 
 impl RunTracker {
-    /// A tracker for the procedure called `name` (`ProcedureRequest::name`).
+    /// A tracker for runs of `kind`.
     #[must_use]
-    pub const fn new(name: &'static str) -> Self {
+    pub const fn new(kind: ProcedureKind) -> Self {
         Self {
-            name,
+            kind,
             pending: None,
             finished: None,
         }
     }
 
-    /// Start `request` (its name must be this tracker's).
+    /// Start `request` (it must be of this tracker's kind).
     pub fn start(&mut self, cx: &mut PanelContext<'_>, request: ProcedureRequest) {
-        debug_assert_eq!(request.name(), self.name);
+        debug_assert_eq!(request.kind(), self.kind);
         self.pending = Some(cx.live.runs);
         cx.act(Action::Send(Command::Start(request)));
     }
@@ -384,7 +384,7 @@ impl RunTracker {
         let n = self.pending?;
         live.procedure
             .as_ref()
-            .filter(|p| live.runs > n && p.name == self.name)
+            .filter(|p| live.runs > n && p.kind == self.kind)
     }
 
     /// Keep a finished run (call once per frame before reading the phase).
@@ -843,43 +843,42 @@ pub fn swatch(ui: &mut Ui, color: Color32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::app::live::TimeSource;
     use crate::backend::procedure::ConfirmKind;
-    use crate::backend::thread::Event;
+    use crate::runtime::Event;
+    use crate::ui::live::TimeSource;
 
     #[test]
     fn a_tracker_follows_its_own_run_and_keeps_it_when_another_starts() {
         let mut live = LiveState::new(TimeSource::Fixed { start_unix_s: 0.0 });
         // A start is only pending while a cell is open.
-        live.link =
-            crate::app::live::Link::Connected(Box::new(crate::backend::thread::Connection {
-                mode: crate::backend::cell::CellMode::Simulator {
-                    scenario: "paper".into(),
-                },
-                layout: crate::backend::cell::CellLayout::default(),
-                tools: crate::backend::cell::CellTools {
-                    sensor: Location::translation(0.0, 0.0, 250.0),
-                    laser: Location::translation(0.0, 60.0, 300.0),
-                },
-                model: crate::geometry::RobotModel::rx90(),
-                scenario: None,
-                sim: None,
-            }));
-        let mut t = RunTracker::new("sensor TCP calibration");
+        live.link = crate::ui::live::Link::Connected(Box::new(crate::runtime::Connection {
+            mode: crate::backend::cell::CellMode::Simulator {
+                scenario: "paper".into(),
+            },
+            layout: crate::backend::cell::CellLayout::default(),
+            tools: crate::backend::cell::CellTools {
+                sensor: Location::translation(0.0, 0.0, 250.0),
+                laser: Location::translation(0.0, 60.0, 300.0),
+            },
+            model: crate::geometry::RobotModel::rx90(),
+            scenario: None,
+            sim: None,
+        }));
+        let mut t = RunTracker::new(ProcedureKind::CalibrateTcp);
         assert!(matches!(t.phase(&live), Phase::Idle));
         // An older run of the same name is not this start's.
         live.apply(Event::Started {
-            name: "sensor TCP calibration",
+            kind: ProcedureKind::CalibrateTcp,
         });
         live.apply(Event::Finished {
-            name: "sensor TCP calibration",
+            kind: ProcedureKind::CalibrateTcp,
             result: Err(ProcedureError::Aborted),
         });
         t.pending = Some(live.runs);
         t.update(&live);
         assert!(matches!(t.phase(&live), Phase::Starting));
         live.apply(Event::Started {
-            name: "sensor TCP calibration",
+            kind: ProcedureKind::CalibrateTcp,
         });
         live.apply(Event::AwaitingConfirmation(ConfirmRequest {
             kind: ConfirmKind::Positioned,
@@ -891,7 +890,7 @@ mod tests {
             PhaseKey::Awaiting(ConfirmKind::Positioned)
         );
         live.apply(Event::Finished {
-            name: "sensor TCP calibration",
+            kind: ProcedureKind::CalibrateTcp,
             result: Err(ProcedureError::Stopped),
         });
         t.update(&live);
@@ -901,7 +900,7 @@ mod tests {
         ));
         // Another procedure runs: the wizard still shows its own result.
         live.apply(Event::Started {
-            name: "center on seam",
+            kind: ProcedureKind::CenterOnSeam,
         });
         t.update(&live);
         assert!(matches!(
@@ -915,8 +914,8 @@ mod tests {
     #[test]
     fn a_start_that_never_ran_is_given_up_when_something_else_runs() {
         let mut live = LiveState::new(TimeSource::Fixed { start_unix_s: 0.0 });
-        live.link = crate::app::live::Link::Connecting { what: "x".into() };
-        let mut t = RunTracker::new("laser-focus calibration");
+        live.link = crate::ui::live::Link::Connecting { what: "x".into() };
+        let mut t = RunTracker::new(ProcedureKind::CalibrateFocus);
         t.pending = Some(0);
         t.update(&live);
         assert!(
@@ -925,7 +924,7 @@ mod tests {
         );
         t.pending = Some(0);
         live.apply(Event::Started {
-            name: "center on seam",
+            kind: ProcedureKind::CenterOnSeam,
         });
         t.update(&live);
         assert!(matches!(t.phase(&live), Phase::Idle));

@@ -13,7 +13,7 @@ use egui_plot::{
     uniform_grid_spacer,
 };
 
-use crate::app::theme::Palette;
+use crate::ui::theme::Palette;
 
 /// One sample of the verification (µm).
 #[derive(Clone, Copy, Debug, PartialEq)]

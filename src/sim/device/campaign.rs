@@ -30,8 +30,8 @@ use crate::backend::devices::{
     DeviceError, MotionKind, MoveReport, MoveRequest, Robot, RobotState,
 };
 use crate::backend::procedure::{During, ProcedureError, RecordingContext, run_safely};
-use crate::backend::serial::LinkTimings;
 use crate::geometry::{Location, RobotModel};
+use crate::serial::LinkTimings;
 use crate::sim::scenario::{Noise, NoisePreset};
 use crate::sim::{Scenario, SimCell, TimeMode, lock};
 

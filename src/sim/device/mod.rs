@@ -22,7 +22,7 @@ mod pty;
 mod stats;
 
 pub use faults::{FaultError, Faults};
-pub use pty::{PtyCell, RunningDevice, pty_cell, serial_config, spawn, spawn_pty};
+pub use pty::{PtyCell, RunningDevice, pty_cell, spawn, spawn_pty};
 pub use stats::{DeviceCounters, DeviceStats, MotionRecord};
 
 use std::io::{self, Read, Write};
@@ -44,13 +44,13 @@ use crate::backend::cell::StopSignal;
 use crate::backend::devices::{
     BeamAnalyzer, DeviceError, Laser, MoveOrigin, MoveRequest, Robot, RobotStatus,
 };
-use crate::backend::serial::Halves;
-use crate::backend::serial::analyzer::{AnalyzerReply, AnalyzerRequest, decode_sentence};
-use crate::backend::serial::protocol::{
+use crate::geometry::Location;
+use crate::serial::Halves;
+use crate::serial::analyzer::{AnalyzerReply, AnalyzerRequest, decode_sentence};
+use crate::serial::protocol::{
     self, Frame, Incoming, InfoReply, LastReply, LineReader, MotionOutcome, ReplyBody, Request,
     Sample, WhereReply, code, decode_line, encode_line,
 };
-use crate::geometry::Location;
 use stats::bump;
 
 /// How the simulated controller behaves.

@@ -8,12 +8,12 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 
 use super::{DeviceConfig, DeviceCounters, DeviceStats, ServeEnd, serve, serve_analyzer};
-use crate::backend::cell::{Cell, CellTools, StopSignal};
+use crate::backend::cell::{Cell, StopSignal};
 use crate::backend::devices::DeviceError;
-use crate::backend::serial::{
+use crate::serial::{
     Connector, Halves, Link, LinkTimings, PortConnector, SerialConfig, open_cell_with,
 };
-use crate::sim::{Scenario, SimCell, SimTruth, layout_of, lock};
+use crate::sim::{SimCell, SimTruth, lock};
 
 /// A simulated controller serving in the background. Dropping it shuts the
 /// server down (on a pty at once; on a pipe when the PC closes its end).
@@ -156,23 +156,6 @@ pub fn spawn_pty(sim: &SimCell, cfg: DeviceConfig) -> io::Result<RunningDevice> 
     })
 }
 
-/// The serial configuration a scenario describes for the hardware cell:
-/// its robot model, safety limits, *assumed* tools and layout hints. No
-/// truth: the scenario stands in for the operator's description of the cell.
-#[must_use]
-pub fn serial_config(port: &str, scenario: &Scenario) -> SerialConfig {
-    SerialConfig {
-        model: scenario.robot.model.clone(),
-        safety: scenario.safety.clone(),
-        tools: CellTools {
-            sensor: scenario.sensor_tool.assumed,
-            laser: scenario.laser_tool.assumed,
-        },
-        layout: layout_of(scenario),
-        ..SerialConfig::new(port)
-    }
-}
-
 /// A serial cell talking to a simulated controller over a real pty.
 pub struct PtyCell {
     /// The cell: serial robot (guarded), sensor, laser and analyzer, with
@@ -211,7 +194,7 @@ pub fn pty_cell(
         reason: e.to_string(),
         port: "a new pty".into(),
     })?;
-    let mut sc = serial_config(&device.port, &sim.scenario());
+    let mut sc = SerialConfig::describing(&device.port, sim.scenario().description());
     sc.timings = timings;
     let controller = Box::new(PortConnector::new(&device.port, sc.baud));
     let analyzer = device

@@ -11,8 +11,8 @@ use super::decimate::MinMaxSeries;
 use crate::backend::cell::{CellMode, CellTools};
 use crate::backend::devices::{RobotStatus, SeamReading};
 use crate::backend::procedure::{ConfirmRequest, ProcedureError, ProcedureEvent};
-use crate::backend::thread::{Connection, Event, Level, ProcedureOutcome, Snapshot};
 use crate::geometry::RobotModel;
+use crate::runtime::{Connection, Event, Level, ProcedureKind, ProcedureOutcome, Snapshot};
 use crate::sim::Scenario;
 
 /// Sensor samples kept per series: two hours at 200 Hz.
@@ -173,8 +173,8 @@ impl SensorHistory {
 /// A procedure that runs or ran.
 #[derive(Clone, Debug)]
 pub struct ProcedureRun {
-    /// Its name.
-    pub name: &'static str,
+    /// Which procedure.
+    pub kind: ProcedureKind,
     /// Still running?
     pub running: bool,
     /// The current step (index, total, name).
@@ -250,13 +250,13 @@ impl RunFollower {
         self.run = None;
     }
 
-    /// The events of this panel's run (procedure `name`) not taken yet, and
+    /// The events of this panel's run (procedure `kind`) not taken yet, and
     /// its result the first time it is there; `None` when the current run
     /// is not this panel's.
     pub fn take<'a>(
         &mut self,
         live: &'a LiveState,
-        name: &str,
+        kind: ProcedureKind,
     ) -> Option<(&'a [ProcedureEvent], Option<&'a RunResult>)> {
         if self.requested == Some(live.runs)
             && live.last_stop_time() != self.stop_at_request
@@ -268,14 +268,14 @@ impl RunFollower {
         let p = live.procedure.as_ref()?;
         if let Some(r0) = self.requested
             && live.runs > r0
-            && p.name == name
+            && p.kind == kind
         {
             self.requested = None;
             self.run = Some(live.runs);
             self.cursor = 0;
             self.finished = false;
         }
-        if self.run != Some(live.runs) || p.name != name {
+        if self.run != Some(live.runs) || p.kind != kind {
             return None;
         }
         let new = p.events.get(self.cursor..).unwrap_or_default();
@@ -462,11 +462,11 @@ impl LiveState {
             }
             Event::State(s) => self.snapshot = Some(s),
             Event::Sensor(r) => self.sensor.push(r),
-            Event::Started { name } => {
+            Event::Started { kind } => {
                 self.runs += 1;
-                self.log(Level::Info, Source::Procedure, format!("{name}: started"));
+                self.log(Level::Info, Source::Procedure, format!("{kind}: started"));
                 self.procedure = Some(ProcedureRun {
-                    name,
+                    kind,
                     running: true,
                     step: None,
                     progress: None,
@@ -487,13 +487,13 @@ impl LiveState {
                     p.awaiting = Some(req);
                 }
             }
-            Event::Finished { name, result } => {
+            Event::Finished { kind, result } => {
                 match &result {
-                    Ok(_) => self.log(Level::Info, Source::Procedure, format!("{name}: done")),
+                    Ok(_) => self.log(Level::Info, Source::Procedure, format!("{kind}: done")),
                     Err(e) => self.log(
                         Level::Error,
                         Source::Procedure,
-                        format!("{name}: failed: {e}"),
+                        format!("{kind}: failed: {e}"),
                     ),
                 }
                 if let Some(p) = &mut self.procedure {
@@ -528,15 +528,12 @@ impl LiveState {
                     } else {
                         "resumed"
                     };
-                    let message = format!("{}: {what}", p.name);
+                    let message = format!("{}: {what}", p.kind);
                     self.log(Level::Info, Source::Procedure, message);
                 }
             }
-            Event::Error(message) => self.log(Level::Error, Source::Cell, message),
+            Event::Error(error) => self.log(Level::Error, Source::Cell, error.to_string()),
             Event::Log { level, message } => self.log(level, Source::Cell, message),
-            // Later variants of the backend's events are logged as they are.
-            #[allow(unreachable_patterns)]
-            other => self.log(Level::Info, Source::Cell, format!("{other:?}")),
         }
     }
 
@@ -625,41 +622,53 @@ mod tests {
         let mut mine = RunFollower::default();
         mine.request(&live);
         assert!(mine.waiting() && !mine.started());
-        live.apply(Event::Started { name: "teach" });
+        live.apply(Event::Started {
+            kind: ProcedureKind::Teach,
+        });
         live.apply(Event::Procedure(log("a")));
-        let (events, result) = mine.take(&live, "teach").expect("my run");
+        let (events, result) = mine.take(&live, ProcedureKind::Teach).expect("my run");
         assert_eq!(events.len(), 1);
         assert!(result.is_none() && mine.running(&live) && !mine.waiting());
         // Nothing new: nothing taken twice.
-        assert!(mine.take(&live, "teach").expect("my run").0.is_empty());
+        assert!(
+            mine.take(&live, ProcedureKind::Teach)
+                .expect("my run")
+                .0
+                .is_empty()
+        );
         live.apply(Event::Procedure(log("b")));
         live.apply(Event::Finished {
-            name: "teach",
+            kind: ProcedureKind::Teach,
             result: Err(ProcedureError::Stopped),
         });
-        let (events, result) = mine.take(&live, "teach").expect("my run");
+        let (events, result) = mine.take(&live, ProcedureKind::Teach).expect("my run");
         assert_eq!(events.len(), 1);
         assert!(matches!(result, Some(Err(ProcedureError::Stopped))));
         assert!(mine.finished() && !mine.running(&live));
         assert!(
-            mine.take(&live, "teach").expect("my run").1.is_none(),
+            mine.take(&live, ProcedureKind::Teach)
+                .expect("my run")
+                .1
+                .is_none(),
             "result once"
         );
         // Another panel's run (or one nobody here started) is not mine.
-        live.apply(Event::Started { name: "replay" });
-        assert!(mine.take(&live, "teach").is_none());
+        live.apply(Event::Started {
+            kind: ProcedureKind::Replay,
+        });
+        assert!(mine.take(&live, ProcedureKind::Teach).is_none());
         let mut other = RunFollower::default();
-        assert!(other.take(&live, "replay").is_none());
+        assert!(other.take(&live, ProcedureKind::Replay).is_none());
         // A STOP before a requested run began: the start was discarded.
         live.apply(Event::Finished {
-            name: "replay",
+            kind: ProcedureKind::Replay,
             result: Err(ProcedureError::Stopped),
         });
         other.request(&live);
         live.apply(Event::Stopped {
             latency: Duration::from_millis(1),
         });
-        assert!(other.take(&live, "replay").is_none());
+        assert!(other.take(&live, ProcedureKind::Replay).is_none());
         assert!(!other.waiting(), "no longer waiting for a discarded start");
     }
 
@@ -667,7 +676,9 @@ mod tests {
     fn a_confirmation_is_cleared_once_the_procedure_moves_on() {
         use crate::backend::procedure::{ConfirmKind, ConfirmRequest};
         let mut live = LiveState::new(TimeSource::Fixed { start_unix_s: 0.0 });
-        live.apply(Event::Started { name: "test" });
+        live.apply(Event::Started {
+            kind: ProcedureKind::CenterOnSeam,
+        });
         live.apply(Event::AwaitingConfirmation(ConfirmRequest {
             kind: ConfirmKind::Positioned,
             message: "over the plates?".into(),

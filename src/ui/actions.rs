@@ -3,9 +3,9 @@
 //! frame ([`super::SeamPilotApp`]), turning them into backend
 //! [`Command`]s — so no widget talks to the cell itself.
 
-use crate::backend::serial::SerialConfig;
-use crate::backend::thread::{CellConfig, Command, JogFrame, Level};
-use crate::panels::Panel;
+use super::panel::Panel;
+use crate::runtime::{CellConfig, Command, JogFrame, Level};
+use crate::serial::SerialConfig;
 use crate::sim::{Scenario, TimeMode};
 
 use super::prefs::ScenarioRef;
@@ -152,7 +152,7 @@ pub fn cell_config(req: &ConnectRequest, time: TimeMode) -> Result<CellConfig, C
                 return Err(ConnectError::NoPort);
             }
             let mut cfg = match description {
-                Some(r) => crate::sim::device::serial_config(port, &load_scenario(r)?),
+                Some(r) => SerialConfig::describing(port, load_scenario(r)?.description()),
                 None => SerialConfig::new(port),
             };
             cfg.baud = *baud;
@@ -203,7 +203,7 @@ mod tests {
             Ok(CellConfig::Serial(cfg)) => {
                 assert_eq!((cfg.port.as_str(), cfg.baud), ("/dev/ttyUSB0", 115_200));
                 assert_eq!(cfg.analyzer_port, None);
-                assert!(cfg.layout.calibration_start.is_none());
+                assert!(cfg.cell.layout.calibration_start.is_none());
             }
             other => panic!("{other:?}"),
         }
@@ -219,8 +219,8 @@ mod tests {
             Ok(CellConfig::Serial(cfg)) => {
                 assert_eq!(cfg.analyzer_port.as_deref(), Some("/dev/ttyUSB1"));
                 assert_eq!((cfg.baud, cfg.analyzer_baud), (57_600, 57_600));
-                assert_eq!(cfg.tools.sensor, paper.sensor_tool.assumed);
-                assert_eq!(cfg.layout, crate::sim::layout_of(&paper));
+                assert_eq!(cfg.cell.tools.sensor, paper.sensor_tool.assumed);
+                assert_eq!(cfg.cell.layout, crate::sim::layout_of(&paper));
             }
             other => panic!("{other:?}"),
         }

@@ -25,10 +25,10 @@ pub use link::{Connector, Halves, Link, LinkCounters, LinkTimings, PortConnector
 pub use robot::SerialRobot;
 pub use sensor::SerialSensor;
 
-use crate::backend::cell::{Cell, CellLayout, CellMode, CellTools, Clock, RealClock, StopSignal};
+use crate::backend::cell::{Cell, CellMode, Clock, RealClock, StopSignal};
 use crate::backend::devices::{BeamAnalyzer, DeviceError, Laser, SensorInfo};
-use crate::backend::guard::{SafetyGuard, SafetyLimits};
-use crate::geometry::{Location, RobotModel};
+use crate::backend::guard::SafetyGuard;
+use crate::model::CellDescription;
 
 /// Everything needed to open the real cell. The controller reports its
 /// sensor's properties and its laser; the rest — kinematic model, safety
@@ -44,14 +44,11 @@ pub struct SerialConfig {
     pub analyzer_port: Option<String>,
     /// Its baud rate (8N1).
     pub analyzer_baud: u32,
-    /// The kinematic model the guard checks reachability with.
-    pub model: RobotModel,
-    /// The safety guard's limits.
-    pub safety: SafetyLimits,
-    /// The assumed tools (until calibrated).
-    pub tools: CellTools,
-    /// Layout hints (start poses).
-    pub layout: CellLayout,
+    /// The cell behind the line: the kinematic model the guard checks
+    /// reachability with, the guard's limits, the assumed tools (until
+    /// calibrated) and the layout hints (start poses).
+    #[serde(flatten)]
+    pub cell: CellDescription,
     /// The controller line's timeouts and periods.
     pub timings: LinkTimings,
     /// The analyzer line's timeouts.
@@ -63,18 +60,18 @@ impl SerialConfig {
     /// limits, both tools at the flange and no layout hints.
     #[must_use]
     pub fn new(port: &str) -> Self {
+        Self::describing(port, CellDescription::default())
+    }
+
+    /// A controller on `port` at 115200 baud in the cell `cell` describes.
+    #[must_use]
+    pub fn describing(port: &str, cell: CellDescription) -> Self {
         Self {
             port: port.to_owned(),
             baud: 115_200,
             analyzer_port: None,
             analyzer_baud: 115_200,
-            model: RobotModel::rx90(),
-            safety: SafetyLimits::default(),
-            tools: CellTools {
-                sensor: Location::identity(),
-                laser: Location::identity(),
-            },
-            layout: CellLayout::default(),
+            cell,
             timings: LinkTimings::default(),
             analyzer_timings: AnalyzerTimings::default(),
         }
@@ -158,17 +155,17 @@ pub fn open_cell_with(
         )?) as Box<dyn BeamAnalyzer>),
         None => None,
     };
-    let robot = SerialRobot::new(link.clone(), cfg.model.clone());
+    let robot = SerialRobot::new(link.clone(), cfg.cell.model.clone());
     let cell = Cell {
-        robot: Box::new(SafetyGuard::new(robot, cfg.safety.clone())),
+        robot: Box::new(SafetyGuard::new(robot, cfg.cell.safety.clone())),
         sensor: Box::new(sensor),
         analyzer,
         laser,
         clock,
         stop,
         truth: None,
-        layout: cfg.layout.clone(),
-        tools: cfg.tools,
+        layout: cfg.cell.layout.clone(),
+        tools: cfg.cell.tools,
         mode: CellMode::Hardware { port },
     };
     Ok((cell, link))

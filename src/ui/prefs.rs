@@ -8,11 +8,11 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use super::panel::Panel;
 use super::theme::ThemeChoice;
 use crate::backend::cell::ToolKind;
 use crate::backend::teach::TeachMethod;
-use crate::backend::thread::JogFrame;
-use crate::panels::Panel;
+use crate::runtime::JogFrame;
 
 /// The key under which the preferences are stored.
 pub const STORAGE_KEY: &str = "seampilot.preferences";
