@@ -117,10 +117,8 @@ pub fn recorded_sweep(
     let sim = SimCell::new(scenario.clone(), TimeMode::Virtual);
     let mut cell = sim.cell();
     let fail = |e: crate::backend::DeviceError| ScreenshotError::Sweep(e.to_string());
-    cell.use_tool(crate::backend::ToolKind::Sensor)
+    crate::backend::motion::position_tool(&mut cell, crate::backend::ToolKind::Sensor, *start)
         .map_err(fail)?;
-    let req = crate::backend::motion::operator_move(&mut cell, *start, 100.0, MotionKind::Joint);
-    cell.robot.move_to(&req).map_err(fail)?;
     let tau = std::f64::consts::TAU;
     let mut readings = Vec::with_capacity(2000);
     let mut pose = *start;

@@ -16,7 +16,6 @@ use serde_json::json;
 
 use super::common::{CellArgs, load_scenario};
 use super::monte_carlo::McArgs;
-use crate::backend::devices::MotionKind;
 use crate::backend::focus::{FocusMethod, FocusParams, FocusReport, calibrate_focus};
 use crate::backend::procedure::{ProcedureError, RecordingContext};
 use crate::backend::tcp::error_table::{ErrorModel, ErrorTableParams, error_table};
@@ -33,7 +32,6 @@ use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::sim::{Scenario, SimCell, TimeMode};
 
 /// Speed of the operator's move to the start pose (mm/s).
-const OPERATOR_SPEED_MM_S: f64 = 100.0;
 
 /// Arguments of `seampilot error-table`.
 #[derive(Debug, Clone, Args)]
@@ -237,14 +235,8 @@ pub fn operator_to(
     what: &str,
 ) -> anyhow::Result<()> {
     let target = target.ok_or_else(|| anyhow!("the cell's layout gives no {what}"))?;
-    cell.use_tool(kind)
-        .map_err(|e| anyhow!("cannot set the {kind:?} tool: {e}"))?;
-    let req =
-        crate::backend::motion::operator_move(cell, target, OPERATOR_SPEED_MM_S, MotionKind::Joint);
-    cell.robot
-        .move_to(&req)
-        .map_err(|e| anyhow!("cannot move to the {what} {target}: {e}"))?;
-    Ok(())
+    crate::backend::motion::position_tool(cell, kind, target)
+        .map_err(|e| anyhow!("cannot put the {kind:?} TCP at the {what} {target}: {e}"))
 }
 
 /// Run `seampilot calibrate-tcp` — through the backend thread, as the GUI does.
@@ -273,7 +265,7 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
             sigma_um: report.predicted_sigma_um,
             date: crate::files::now_rfc3339(),
             assumed: report.assumed_tool,
-            cell: cell_name(&session.mode),
+            cell: session.mode.cell_name(),
             caustics: Vec::new(),
         };
         save_tool(
@@ -293,14 +285,6 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// The cell a calibration ran on, for its record: the scenario or the port.
-fn cell_name(mode: &crate::backend::CellMode) -> String {
-    match mode {
-        crate::backend::CellMode::Simulator { scenario } => scenario.clone(),
-        crate::backend::CellMode::Hardware { port } => port.clone(),
-    }
 }
 
 /// The `--out` target of a calibration, checked before any work: not the
@@ -709,7 +693,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             sigma_um: report.predicted_sigma_um,
             date: crate::files::now_rfc3339(),
             assumed: report.assumed_tool,
-            cell: cell_name(&session.mode),
+            cell: session.mode.cell_name(),
             caustics: report.caustics.iter().map(CausticRecord::of).collect(),
         };
         save_tool(

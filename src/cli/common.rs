@@ -230,7 +230,7 @@ impl Session {
             Command::SelectTool(kind),
             Command::MoveTo {
                 target,
-                speed_mm_s: OPERATOR_SPEED_MM_S,
+                speed_mm_s: crate::backend::motion::OPERATOR_SPEED_MM_S,
                 kind: MotionKind::Joint,
             },
         ])
@@ -302,6 +302,3 @@ impl Session {
         }
     }
 }
-
-/// Speed of the operator's positioning moves in headless runs (mm/s).
-pub const OPERATOR_SPEED_MM_S: f64 = 100.0;

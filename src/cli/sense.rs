@@ -4,7 +4,6 @@ use anyhow::anyhow;
 use clap::Args;
 use serde_json::json;
 
-use crate::backend::devices::MotionKind;
 use crate::geometry::expr;
 
 /// Arguments of `seampilot sense`.
@@ -26,11 +25,7 @@ pub fn run(args: &SenseArgs) -> anyhow::Result<()> {
     let mut cell = args.cell.open()?.cell;
     let model = cell.robot.model().clone();
     let target = expr::eval(&args.at, &model).map_err(|e| anyhow!("{}", e.render(&args.at)))?;
-    cell.use_tool(crate::backend::ToolKind::Sensor)?;
-    let speed = 100.0;
-    let req = crate::backend::motion::operator_move(&mut cell, target, speed, MotionKind::Joint);
-    cell.robot
-        .move_to(&req)
+    crate::backend::motion::position_tool(&mut cell, crate::backend::ToolKind::Sensor, target)
         .map_err(|e| anyhow!("cannot move the sensor TCP to {target}: {e}"))?;
     let r = cell.sensor.read()?;
     match (args.json, r.point) {

@@ -19,7 +19,6 @@ use super::common::{Answer, CellArgs, OpenedCell, Session, load_scenario};
 use super::monte_carlo::McArgs;
 use crate::backend::Cell;
 use crate::backend::cell::ToolKind;
-use crate::backend::devices::MotionKind;
 use crate::backend::procedure::RecordingContext;
 use crate::backend::teach::{
     PathAccuracy, ReplayParams, ReplayReport, TeachEnd, TeachMethod, TeachOptions, TeachParams,
@@ -34,7 +33,6 @@ use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::sim::{SimCell, TimeMode};
 
 /// Speed of the operator's positioning move (mm/s).
-const OPERATOR_SPEED_MM_S: f64 = 100.0;
 
 /// The teaching method on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -327,17 +325,8 @@ fn teach_on(session: &Session, p: &TeachParams, from_here: bool) -> anyhow::Resu
 
 /// The operator's move: `kind`'s TCP to `target` (joint move).
 fn position(cell: &mut Cell, kind: ToolKind, target: &Location) -> anyhow::Result<()> {
-    cell.use_tool(kind)?;
-    let req = crate::backend::motion::operator_move(
-        cell,
-        *target,
-        OPERATOR_SPEED_MM_S,
-        MotionKind::Joint,
-    );
-    cell.robot
-        .move_to(&req)
-        .map_err(|e| anyhow!("the operator cannot put the TCP at {target}: {e}"))?;
-    Ok(())
+    crate::backend::motion::position_tool(cell, kind, *target)
+        .map_err(|e| anyhow!("the operator cannot put the {kind:?} TCP at {target}: {e}"))
 }
 
 /// Put the sensor at the teach start and teach, directly on the cell (the

@@ -50,6 +50,17 @@ impl CellTools {
     }
 }
 
+impl CellMode {
+    /// The cell's name in reports, records and files: the scenario or the port.
+    #[must_use]
+    pub fn cell_name(&self) -> String {
+        match self {
+            Self::Simulator { scenario } => scenario.clone(),
+            Self::Hardware { port } => port.clone(),
+        }
+    }
+}
+
 /// Simulator or hardware, for the top bar and the reports.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum CellMode {

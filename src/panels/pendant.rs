@@ -426,12 +426,7 @@ fn move_card(
             match expr::eval(expr_text, &cx.live.model()) {
                 Ok(target) => {
                     *expr_error = None;
-                    cx.act(Action::Note(Level::Info, format!("move to {target}")));
-                    cx.act(Action::Send(Command::MoveTo {
-                        target,
-                        speed_mm_s: cx.prefs.speed_mm_s,
-                        kind: *kind,
-                    }));
+                    cx.move_to(None, target, *kind, format!("move to {target}"));
                 }
                 Err(e) => *expr_error = Some((e.column(), e.to_string())),
             }
@@ -467,23 +462,12 @@ fn goto_card(ui: &mut egui::Ui, cx: &mut PanelContext<'_>, w: f32) {
                     .clicked()
                     && let Some(target) = target
                 {
-                    cx.act(Action::Note(
-                        Level::Info,
-                        format!("go to the {}", name.to_lowercase()),
-                    ));
-                    if cx
-                        .live
-                        .snapshot
-                        .as_ref()
-                        .is_some_and(|s| s.tool_kind != ToolKind::Sensor)
-                    {
-                        cx.act(Action::Send(Command::SelectTool(ToolKind::Sensor)));
-                    }
-                    cx.act(Action::Send(Command::MoveTo {
+                    cx.move_to(
+                        Some(ToolKind::Sensor),
                         target,
-                        speed_mm_s: cx.prefs.speed_mm_s,
-                        kind: MotionKind::Joint,
-                    }));
+                        MotionKind::Joint,
+                        format!("go to the {}", name.to_lowercase()),
+                    );
                 }
             }
             if ui

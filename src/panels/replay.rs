@@ -294,18 +294,12 @@ impl ReplayPanel {
                 );
                 ui.horizontal(|ui| {
                     if ui.add_enabled(can, Button::new(MOVE_NOW_LABEL)).clicked() {
-                        if live.snapshot.as_ref().is_some_and(|s| s.tool_kind != tool) {
-                            cx.act(Action::Send(Command::SelectTool(tool)));
-                        }
-                        cx.act(Action::Note(
-                            Level::Info,
-                            "move to the path's start".to_owned(),
-                        ));
-                        cx.act(Action::Send(Command::MoveTo {
+                        cx.move_to(
+                            Some(tool),
                             target,
-                            speed_mm_s: cx.prefs.speed_mm_s,
-                            kind: MotionKind::Joint,
-                        }));
+                            MotionKind::Joint,
+                            "move to the path's start",
+                        );
                         self.confirm_move = false;
                     }
                     if ui.button("Cancel").clicked() {

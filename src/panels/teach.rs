@@ -527,22 +527,12 @@ impl TeachPanel {
                         .add_enabled(can_move, Button::new(MOVE_NOW_LABEL))
                         .clicked()
                     {
-                        if live
-                            .snapshot
-                            .as_ref()
-                            .is_some_and(|s| s.tool_kind != ToolKind::Sensor)
-                        {
-                            cx.act(Action::Send(Command::SelectTool(ToolKind::Sensor)));
-                        }
-                        cx.act(Action::Note(
-                            Level::Info,
-                            "move to the teach start".to_owned(),
-                        ));
-                        cx.act(Action::Send(Command::MoveTo {
+                        cx.move_to(
+                            Some(ToolKind::Sensor),
                             target,
-                            speed_mm_s: cx.prefs.speed_mm_s,
-                            kind: MotionKind::Joint,
-                        }));
+                            MotionKind::Joint,
+                            "move to the teach start",
+                        );
                         self.confirm_move = false;
                     }
                     if ui.button("Cancel").clicked() {

@@ -9,6 +9,10 @@ use super::dialogs::Dialogs;
 use super::live::LiveState;
 use super::prefs::Preferences;
 use super::theme::Palette;
+use crate::backend::devices::MotionKind;
+use crate::geometry::Location;
+use crate::model::ToolKind;
+use crate::runtime::{Command, Level};
 
 /// The panels of the side navigation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -115,5 +119,34 @@ impl PanelContext<'_> {
     /// Ask for something.
     pub fn act(&mut self, action: Action) {
         self.actions.push(action);
+    }
+
+    /// The operator's move, the one way every panel moves the robot to a
+    /// pose: `note` to the log, the `tool` made active first when another is
+    /// (none: the active tool's TCP), then a move of `kind` at the pendant's
+    /// speed (the runtime plans a joint move's configuration,
+    /// `backend::motion::operator_move`).
+    pub fn move_to(
+        &mut self,
+        tool: Option<ToolKind>,
+        target: Location,
+        kind: MotionKind,
+        note: impl Into<String>,
+    ) {
+        self.act(Action::Note(Level::Info, note.into()));
+        if let Some(tool) = tool
+            && self
+                .live
+                .snapshot
+                .as_ref()
+                .is_some_and(|s| s.tool_kind != tool)
+        {
+            self.act(Action::Send(Command::SelectTool(tool)));
+        }
+        self.act(Action::Send(Command::MoveTo {
+            target,
+            speed_mm_s: self.prefs.speed_mm_s,
+            kind,
+        }));
     }
 }

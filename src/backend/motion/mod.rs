@@ -144,6 +144,32 @@ pub fn way_out(
     })
 }
 
+/// The speed of the operator's moves to a pose on the command line and in
+/// headless runs (mm/s); the GUI moves at the pendant's speed, the
+/// operator's preference.
+pub const OPERATOR_SPEED_MM_S: f64 = 100.0;
+
+/// The operator putting a tool's TCP at `target` directly on a cell (the CLI,
+/// the screenshots, the reliability campaigns): that tool made active, then
+/// the joint move [`operator_move`] plans, at [`OPERATOR_SPEED_MM_S`].
+///
+/// # Errors
+/// The tool cannot be set, or the move is refused or fails.
+pub fn position_tool(
+    cell: &mut crate::backend::cell::Cell,
+    kind: crate::model::ToolKind,
+    target: crate::geometry::Location,
+) -> Result<(), crate::backend::devices::DeviceError> {
+    cell.use_tool(kind)?;
+    let req = operator_move(
+        cell,
+        target,
+        OPERATOR_SPEED_MM_S,
+        crate::backend::devices::MotionKind::Joint,
+    );
+    cell.robot.move_to(&req).map(|_| ())
+}
+
 /// The operator's move to a pose (the pendant's move-to, the CLI's and the
 /// wizards' positioning): a joint move ends in the nearest configuration when
 /// that leaves every joint ≥ 10° from its limits and |q5| ≥ 10°, else in the

@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 pub use accuracy::{PathAccuracy, path_accuracy};
 pub use replay::{ReplayCriterion, ReplayParams, ReplayReading, ReplayReport, replay};
 
-use super::cell::{Cell, CellMode, ToolKind};
+use super::cell::{Cell, ToolKind};
 use super::center::{CenterParams, center_on_seam};
 use super::devices::SeamPoint;
 use super::procedure::{
@@ -391,10 +391,7 @@ impl TeachReport {
 /// A name for the cell in reports and files.
 #[must_use]
 pub fn cell_name(cell: &Cell) -> String {
-    match &cell.mode {
-        CellMode::Simulator { scenario } => scenario.clone(),
-        CellMode::Hardware { port } => port.clone(),
-    }
+    cell.mode.cell_name()
 }
 
 /// Teach the seam under the sensor: center on it, then follow it with the

@@ -796,30 +796,19 @@ pub fn at_pose(live: &LiveState, kind: ToolKind, target: Option<&Location>) -> b
 /// Move to `target` with the `kind` tool active: an operator's joint move at
 /// the pendant's speed.
 pub fn go_to(cx: &mut PanelContext<'_>, kind: ToolKind, target: Location, what: &str) {
-    cx.act(Action::Note(Level::Info, format!("go to {what}")));
-    if cx
-        .live
-        .snapshot
-        .as_ref()
-        .is_some_and(|s| s.tool_kind != kind)
-    {
-        cx.act(Action::Send(Command::SelectTool(kind)));
-    }
-    cx.act(Action::Send(Command::MoveTo {
+    cx.move_to(
+        Some(kind),
         target,
-        speed_mm_s: cx.prefs.speed_mm_s,
-        kind: MotionKind::Joint,
-    }));
+        MotionKind::Joint,
+        format!("go to {what}"),
+    );
 }
 
 /// The name of the cell for a calibration record: the scenario or the port.
 #[must_use]
 pub fn cell_name(live: &LiveState) -> String {
-    match live.connection().map(|c| &c.mode) {
-        Some(crate::backend::cell::CellMode::Simulator { scenario }) => scenario.clone(),
-        Some(crate::backend::cell::CellMode::Hardware { port }) => port.clone(),
-        None => "unknown".to_owned(),
-    }
+    live.connection()
+        .map_or_else(|| "unknown".to_owned(), |c| c.mode.cell_name())
 }
 
 /// Now as RFC 3339 (UTC), from the application's clock.

@@ -26,9 +26,7 @@ use serde::{Deserialize, Serialize};
 use super::{DeviceConfig, Faults, pty_cell};
 use crate::backend::cell::{Cell, ToolKind};
 use crate::backend::center::{CenterParams, center_on_seam};
-use crate::backend::devices::{
-    DeviceError, MotionKind, MoveReport, MoveRequest, Robot, RobotState,
-};
+use crate::backend::devices::{DeviceError, MoveReport, MoveRequest, Robot, RobotState};
 use crate::backend::procedure::{During, ProcedureError, RecordingContext, run_safely};
 use crate::geometry::{Location, RobotModel};
 use crate::serial::LinkTimings;
@@ -284,13 +282,9 @@ fn procedure(cell: &mut Cell) -> Result<(), ProcedureError> {
         .layout
         .calibration_start
         .ok_or_else(|| ProcedureError::Invalid("the scenario has no calibration seam".into()))?;
-    cell.use_tool(ToolKind::Sensor)
-        .during("setting the sensor tool")?;
     let off = start * Location::translation(2.0, 1.5, -3.0) * Location::rx(5.0);
-    let req = crate::backend::motion::operator_move(cell, off, 100.0, MotionKind::Joint);
-    cell.robot
-        .move_to(&req)
-        .during("moving over the calibration seam")?;
+    crate::backend::motion::position_tool(cell, ToolKind::Sensor, off)
+        .during("moving the sensor over the calibration seam")?;
     let stop = cell.stop.clone();
     let mut ctx = RecordingContext::quiet(stop);
     let params = CenterParams {
@@ -674,12 +668,8 @@ pub fn run_teach_one(
             .layout
             .teach_start
             .ok_or_else(|| ProcedureError::Invalid("the scenario has no teach start".into()))?;
-        cell.use_tool(ToolKind::Sensor)
-            .during("setting the sensor tool")?;
-        let req = crate::backend::motion::operator_move(cell, start, 100.0, MotionKind::Joint);
-        cell.robot
-            .move_to(&req)
-            .during("moving to the teach start")?;
+        crate::backend::motion::position_tool(cell, ToolKind::Sensor, start)
+            .during("moving the sensor to the teach start")?;
         teach(cell, ctx, &p)
     });
     run.outcome = match &result {
