@@ -5,6 +5,7 @@
 
 pub mod caustic;
 pub mod cell;
+pub mod named;
 pub mod seam;
 
 pub use caustic::{CausticAxes, CausticFit};

@@ -42,38 +42,16 @@ use crate::backend::tcp::measure::{Motion, pose_label};
 use crate::backend::tcp::planner::reachable;
 use crate::geometry::Location;
 
-/// Which focus calibration method.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FocusMethod {
-    /// The paper's: caustics at 0, ±θ about yA and xA, iterated.
-    Paper,
-    /// Waists and centroids in one least-squares estimate.
-    #[default]
-    Best,
-}
-
-impl FocusMethod {
-    /// "paper" / "best".
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Best => "best",
-        }
-    }
-}
-
-impl std::str::FromStr for FocusMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "paper" => Ok(Self::Paper),
-            "best" => Ok(Self::Best),
-            other => Err(format!(
-                "unknown method \"{other}\" (expected paper or best)"
-            )),
-        }
+crate::model::named::named_enum! {
+    /// Which focus calibration method.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum FocusMethod("method") {
+        /// The paper's: caustics at 0, ±θ about yA and xA, iterated.
+        Paper = "paper",
+        /// Waists and centroids in one least-squares estimate.
+        #[default]
+        Best = "best",
     }
 }
 

@@ -48,38 +48,16 @@ use crate::backend::procedure::{
 };
 use crate::geometry::Location;
 
-/// Which calibration method.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TcpMethod {
-    /// The paper's iterative procedure.
-    Paper,
-    /// Least squares over a planned pose set.
-    #[default]
-    Best,
-}
-
-impl TcpMethod {
-    /// "paper" / "best".
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Paper => "paper",
-            Self::Best => "best",
-        }
-    }
-}
-
-impl std::str::FromStr for TcpMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "paper" => Ok(Self::Paper),
-            "best" => Ok(Self::Best),
-            other => Err(format!(
-                "unknown method \"{other}\" (expected paper or best)"
-            )),
-        }
+crate::model::named::named_enum! {
+    /// Which calibration method.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum TcpMethod("method") {
+        /// The paper's iterative procedure.
+        Paper = "paper",
+        /// Least squares over a planned pose set.
+        #[default]
+        Best = "best",
     }
 }
 

@@ -52,38 +52,16 @@ use crate::geometry::Location;
 pub use crate::model::seam::TeachEnd;
 use session::{Finish, Session};
 
-/// Which teaching algorithm.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TeachMethod {
-    /// The paper's 7 steps, exactly.
-    Paper,
-    /// One stop per location, prediction, adaptive Δ, averaging, smoothing.
-    #[default]
-    Best,
-}
-
-impl TeachMethod {
-    /// `"paper"` or `"best"`.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            TeachMethod::Paper => "paper",
-            TeachMethod::Best => "best",
-        }
-    }
-}
-
-impl std::str::FromStr for TeachMethod {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "paper" => Ok(TeachMethod::Paper),
-            "best" => Ok(TeachMethod::Best),
-            other => Err(format!(
-                "unknown teaching method \"{other}\" (expected paper or best)"
-            )),
-        }
+crate::model::named::named_enum! {
+    /// Which teaching algorithm.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    pub enum TeachMethod("teaching method") {
+        /// The paper's 7 steps, exactly.
+        Paper = "paper",
+        /// One stop per location, prediction, adaptive Δ, averaging, smoothing.
+        #[default]
+        Best = "best",
     }
 }
 
