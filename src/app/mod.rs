@@ -100,7 +100,7 @@ impl std::fmt::Debug for SeamPilotApp {
 }
 
 impl SeamPilotApp {
-    /// Start the application: the backend thread (which wakes `ctx` on every
+    /// Start the application: the runtime thread (which wakes `ctx` on every
     /// event), the preferences from `storage`, and — if asked — the
     /// connection to the preferred simulator scenario.
     #[must_use]
@@ -271,7 +271,7 @@ impl SeamPilotApp {
             let why = if self.backend.is_alive() {
                 "the backend's command queue is full; the command was not sent"
             } else {
-                "the backend thread is not running; restart seampilot"
+                "the runtime thread is not running; restart seampilot"
             };
             self.live.log(Level::Error, Source::Cell, why);
         }

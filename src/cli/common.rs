@@ -145,7 +145,7 @@ pub enum Answer {
     NoLaser,
 }
 
-/// A headless session on the backend thread — the same path the GUI takes:
+/// A headless session on the runtime thread — the same path the GUI takes:
 /// the same thread owns the cell, the same STOP, the same guard. Commands
 /// are sent and waited for; confirmations are answered by an explicit policy.
 pub struct Session {
@@ -162,7 +162,7 @@ pub struct Session {
 }
 
 impl Session {
-    /// Hand the opened cell to a backend thread.
+    /// Hand the opened cell to a runtime thread.
     pub fn start(opened: OpenedCell, answer: Answer, verbose: bool) -> anyhow::Result<Self> {
         use crate::runtime::{Backend, Command, Event};
         let scenario = opened.sim.as_ref().map(SimCell::scenario);
@@ -267,7 +267,7 @@ impl Session {
                 .recv_timeout(std::time::Duration::from_millis(250))
             else {
                 if !self.backend.is_alive() {
-                    anyhow::bail!("the backend thread ended without the procedure's result");
+                    anyhow::bail!("the runtime thread ended without the procedure's result");
                 }
                 continue;
             };

@@ -12,7 +12,7 @@ use super::{COMMAND_CAPACITY, Command, Event, SAMPLE_CAPACITY};
 use crate::backend::cell::{Cell, StopSignal};
 use crate::sim::Scenario;
 
-/// The GUI's handle on the backend thread.
+/// The GUI's handle on the runtime thread.
 pub struct Backend {
     commands: SyncSender<(u64, Command)>,
     samples: Receiver<Event>,
@@ -34,20 +34,20 @@ impl std::fmt::Debug for Backend {
     }
 }
 
-/// The backend thread is gone (it panicked or was shut down).
+/// The runtime thread is gone (it panicked or was shut down).
 #[derive(Debug, Clone, Copy, thiserror::Error)]
-#[error("the backend thread is not running")]
+#[error("the runtime thread is not running")]
 pub struct BackendGone;
 
 impl Backend {
-    /// Start the backend thread with no cell; `wake` is called after events
+    /// Start the runtime thread with no cell; `wake` is called after events
     /// are sent (the GUI passes `ctx.request_repaint`).
     #[must_use]
     pub fn spawn(wake: Box<dyn Fn() + Send>) -> Self {
         Self::spawn_inner(None, wake)
     }
 
-    /// Start the backend thread on an already opened cell (the CLI's way).
+    /// Start the runtime thread on an already opened cell (the CLI's way).
     #[must_use]
     pub fn spawn_with_cell(
         cell: Cell,

@@ -117,7 +117,7 @@ pub enum Command {
     Resume,
     /// Start or stop the live sensor stream.
     StreamSensor(bool),
-    /// End the backend thread.
+    /// End the runtime thread.
     Shutdown,
 }
 

@@ -440,7 +440,7 @@ impl Worker {
     }
 }
 
-/// The procedure's context on the backend thread: events go out through the
+/// The procedure's context on the runtime thread: events go out through the
 /// outbox, STOP and abort come in through the command queue and the signal.
 pub(crate) struct ProcCtx<'a> {
     commands: &'a Receiver<(u64, Command)>,
