@@ -14,6 +14,7 @@ pub mod procedure;
 pub mod request;
 pub mod tcp;
 pub mod teach;
+pub mod timing;
 
 pub use cell::{Cell, CellLayout, CellMode, CellTools, Clock, StopSignal, ToolKind};
 pub use devices::{

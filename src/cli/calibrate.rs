@@ -31,8 +31,6 @@ use crate::geometry::Location;
 use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::sim::{Scenario, SimCell, TimeMode};
 
-/// Speed of the operator's move to the start pose (mm/s).
-
 /// Arguments of `seampilot error-table`.
 #[derive(Debug, Clone, Args)]
 pub struct ErrorTableArgs {

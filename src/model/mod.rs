@@ -7,6 +7,7 @@ pub mod caustic;
 pub mod cell;
 pub mod named;
 pub mod seam;
+pub mod timing;
 
 pub use caustic::{CausticAxes, CausticFit};
 pub use cell::{CellDescription, CellLayout, CellMode, CellTools, SafetyLimits, ToolKind};

@@ -13,6 +13,8 @@ pub mod device;
 pub mod robot;
 pub mod scenario;
 pub mod sensor;
+pub mod timing;
+pub mod trajectory;
 pub mod workpiece;
 
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
