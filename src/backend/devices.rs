@@ -14,6 +14,11 @@ pub struct SeamReading {
     pub t_s: f64,
     /// The seam, or `None` when the seam is lost (outside the view, past its end).
     pub point: Option<SeamPoint>,
+    /// The sensor's own stamp of the reading (its clock, mid-exposure, s),
+    /// when it stamps them: on the move this, not `t_s`, says where the
+    /// robot was (`backend::timing`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stamp_s: Option<f64>,
 }
 
 impl SeamReading {
@@ -23,13 +28,27 @@ impl SeamReading {
         Self {
             t_s,
             point: Some(point),
+            stamp_s: None,
         }
     }
 
     /// A *seam lost* reading.
     #[must_use]
     pub fn lost(t_s: f64) -> Self {
-        Self { t_s, point: None }
+        Self {
+            t_s,
+            point: None,
+            stamp_s: None,
+        }
+    }
+
+    /// The same reading with the sensor's stamp.
+    #[must_use]
+    pub fn stamped(self, stamp_s: f64) -> Self {
+        Self {
+            stamp_s: Some(stamp_s),
+            ..self
+        }
     }
 
     /// True for a reading with a finite seam point.
@@ -313,6 +332,9 @@ pub enum DeviceError {
         /// Its message.
         message: String,
     },
+    /// The device cannot do what was asked (a cell without continuous motion).
+    #[error("not supported by this cell: {0}")]
+    Unsupported(String),
     /// The analyzer saw no beam (the laser is not firing).
     #[error("beam analyzer: no beam in the measurement plane")]
     NoBeam,
@@ -362,6 +384,48 @@ impl DeviceError {
     }
 }
 
+/// A continuous motion (issue 14, V+ `MOVES` with continuous-path
+/// blending): the TCP follows the segments through `waypoints` without
+/// stopping at them, corners rounded over `blend_mm`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathRequest {
+    /// The TCP's waypoints (world), after the current one.
+    pub waypoints: Vec<Location>,
+    /// Cartesian speed of the TCP (mm/s); the robot slows where the corners,
+    /// the reorientation or the end ask.
+    pub speed_mm_s: f64,
+    /// Half the length of a corner's blend, at most (mm).
+    pub blend_mm: f64,
+    /// The sensor reading the waypoints were computed from, if they were:
+    /// the guard refuses them when it is not valid (no motion on invalid
+    /// sensor data). Re-planning is by appending: a procedure keeps only a
+    /// short look-ahead queued, so what it learns reaches the path soon.
+    pub basis: Option<SeamReading>,
+}
+
+/// Where a continuous motion stands.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PathProgress {
+    /// Still moving.
+    pub moving: bool,
+    /// Travelled along the waypoints so far (mm).
+    pub travelled_mm: f64,
+    /// Left to the last waypoint (mm).
+    pub remaining_mm: f64,
+    /// The TCP's speed now (mm/s).
+    pub speed_mm_s: f64,
+}
+
+/// The position reports of a continuous motion that have arrived since the
+/// last look, and where it stands.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PathReports {
+    /// The controller's TCP, stamped on its clock, in order.
+    pub poses: Vec<crate::model::timing::StampedPose>,
+    /// The motion now.
+    pub progress: PathProgress,
+}
+
 /// The robot arm with its controller.
 pub trait Robot: Send {
     /// The kinematic model the controller computes with.
@@ -398,6 +462,25 @@ pub trait Robot: Send {
     /// # Errors
     /// Link failure (the controller's heartbeat watchdog then stops it).
     fn stop(&mut self) -> Result<(), DeviceError>;
+
+    /// Start a continuous motion from where the TCP is, or extend (or
+    /// re-plan) the one in progress. Returns at once: the robot moves while
+    /// the caller reads the sensor and [`Robot::path_reports`].
+    ///
+    /// # Errors
+    /// A cell without continuous motion, a refusal, not enabled.
+    fn path(&mut self, req: &PathRequest) -> Result<(), DeviceError> {
+        let _ = req;
+        Err(DeviceError::Unsupported("continuous motion".into()))
+    }
+
+    /// The continuous motion's position reports since the last call.
+    ///
+    /// # Errors
+    /// A cell without continuous motion, a link failure.
+    fn path_reports(&mut self) -> Result<PathReports, DeviceError> {
+        Err(DeviceError::Unsupported("continuous motion".into()))
+    }
 }
 
 impl<R: Robot + ?Sized> Robot for Box<R> {
@@ -418,6 +501,12 @@ impl<R: Robot + ?Sized> Robot for Box<R> {
     }
     fn stop(&mut self) -> Result<(), DeviceError> {
         (**self).stop()
+    }
+    fn path(&mut self, req: &PathRequest) -> Result<(), DeviceError> {
+        (**self).path(req)
+    }
+    fn path_reports(&mut self) -> Result<PathReports, DeviceError> {
+        (**self).path_reports()
     }
 }
 

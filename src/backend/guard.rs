@@ -8,7 +8,8 @@
 //! through a singularity or out of reach is refused, not started).
 
 use super::devices::{
-    DeviceError, MotionKind, MoveOrigin, MoveReport, MoveRequest, Robot, RobotState,
+    DeviceError, MotionKind, MoveOrigin, MoveReport, MoveRequest, PathReports, PathRequest, Robot,
+    RobotState,
 };
 use crate::geometry::{Joints, KinematicsError, Location, RobotModel};
 pub use crate::model::cell::SafetyLimits;
@@ -193,6 +194,9 @@ pub struct SafetyGuard<R> {
     inner: R,
     limits: SafetyLimits,
     refusals: usize,
+    /// The last waypoint of the continuous motion queued, with the joints
+    /// the check reached it with: the next segment is checked from there.
+    path_end: Option<(Location, Joints)>,
 }
 
 impl<R: Robot> SafetyGuard<R> {
@@ -202,7 +206,50 @@ impl<R: Robot> SafetyGuard<R> {
             inner,
             limits,
             refusals: 0,
+            path_end: None,
         }
+    }
+
+    /// A continuous motion's waypoints, each segment as the straight
+    /// automatic move it is (speed, step, reorientation, workspace, a
+    /// reachable line without a configuration change), from the end of
+    /// what is queued — or from the TCP when nothing moves — and the reading
+    /// they were computed from valid. Returns the last waypoint and its joints.
+    fn check_path_request(
+        &self,
+        req: &PathRequest,
+        state: &RobotState,
+    ) -> Result<(Location, Joints), SafetyError> {
+        if !req.blend_mm.is_finite() || req.blend_mm < 0.0 {
+            return Err(SafetyError::NonFinite);
+        }
+        if let Some(reading) = &req.basis
+            && !reading.is_valid()
+        {
+            return Err(SafetyError::InvalidReading);
+        }
+        let (mut tcp, mut q) = match self.path_end {
+            Some(end) if state.status.moving => end,
+            _ => (state.tcp, state.joints),
+        };
+        let model = self.inner.model();
+        let tool_inv = state.tool.inverse();
+        for w in &req.waypoints {
+            let from = RobotState {
+                tcp,
+                joints: q,
+                ..state.clone()
+            };
+            self.check(&MoveRequest::linear(*w, req.speed_mm_s), &from)?;
+            q = model
+                .inverse_nearest(&(*w * tool_inv), &q)
+                .map_err(|reason| SafetyError::PathUnreachable {
+                    at_percent: 100.0,
+                    reason,
+                })?;
+            tcp = *w;
+        }
+        Ok((tcp, q))
     }
 
     /// The limits in force.
@@ -450,7 +497,27 @@ impl<R: Robot> Robot for SafetyGuard<R> {
     }
 
     fn stop(&mut self) -> Result<(), DeviceError> {
+        self.path_end = None;
         self.inner.stop()
+    }
+
+    fn path(&mut self, req: &PathRequest) -> Result<(), DeviceError> {
+        let state = self.inner.state()?;
+        match self.check_path_request(req, &state) {
+            Ok(end) => {
+                self.inner.path(req)?;
+                self.path_end = Some(end);
+                Ok(())
+            }
+            Err(e) => {
+                self.refusals += 1;
+                Err(DeviceError::Refused(e))
+            }
+        }
+    }
+
+    fn path_reports(&mut self) -> Result<PathReports, DeviceError> {
+        self.inner.path_reports()
     }
 }
 

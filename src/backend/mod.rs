@@ -15,6 +15,7 @@ pub mod request;
 pub mod tcp;
 pub mod teach;
 pub mod timing;
+pub mod timing_cal;
 
 pub use cell::{Cell, CellLayout, CellMode, CellTools, Clock, StopSignal, ToolKind};
 pub use devices::{

@@ -9,6 +9,7 @@
 
 pub mod beam;
 pub mod bounds;
+pub mod continuous;
 pub mod device;
 pub mod robot;
 pub mod scenario;
@@ -82,6 +83,13 @@ pub struct SimWorld {
     pub motion_time_s: f64,
     /// Per workpiece, the sample index of the last sensor hit (search hint).
     pub seam_hint: Vec<Option<usize>>,
+    /// The cell's timing: the controller's position reports, the sensor's
+    /// exposure, latency and clock (issue 14).
+    pub timing: timing::Timing,
+    /// Jitter of the position reports.
+    pub timing_rng: ChaCha8Rng,
+    /// A continuous motion in progress (or ended, reports still arriving).
+    pub path: Option<continuous::PathMotion>,
 }
 
 impl SimWorld {
@@ -109,6 +117,9 @@ impl SimWorld {
             stops: 0,
             motion_time_s: 0.0,
             seam_hint: vec![None; scenario.workpieces.len()],
+            timing: timing::Timing::default(),
+            timing_rng: stream(scenario.seed, 0x04),
+            path: None,
             scenario,
         };
         w.set_joints(joints);

@@ -13,7 +13,7 @@ use rand_distr::StandardNormal;
 use super::SimWorld;
 use crate::backend::cell::{Clock, StopSignal};
 use crate::backend::devices::{
-    DeviceError, MotionKind, MoveReport, MoveRequest, Robot, RobotState,
+    DeviceError, MotionKind, MoveReport, MoveRequest, PathReports, PathRequest, Robot, RobotState,
 };
 use crate::geometry::{Joints, Location, RobotModel};
 
@@ -143,8 +143,16 @@ impl Robot for SimRobot {
     }
 
     fn move_to(&mut self, req: &MoveRequest) -> Result<MoveReport, DeviceError> {
+        let now_s = self.clock.now_s();
         let (from_q, to_q, duration_s) = {
-            let w = self.world();
+            let mut w = self.world();
+            w.path_sync(now_s);
+            if w.path_moving() {
+                return Err(DeviceError::Fault(
+                    "a continuous motion is in progress".into(),
+                ));
+            }
+            w.path = None;
             if w.status.estop {
                 return Err(DeviceError::EStop);
             }
@@ -219,7 +227,9 @@ impl Robot for SimRobot {
     }
 
     fn state(&mut self) -> Result<RobotState, DeviceError> {
-        let w = self.world();
+        let now_s = self.clock.now_s();
+        let mut w = self.world();
+        w.path_sync(now_s);
         let flange = self.model.forward(&w.joints);
         Ok(RobotState {
             tcp: flange * w.tool,
@@ -242,9 +252,27 @@ impl Robot for SimRobot {
     }
 
     fn stop(&mut self) -> Result<(), DeviceError> {
+        let now_s = self.clock.now_s();
         let mut w = self.world();
+        w.path_sync(now_s);
+        w.path_halt();
         w.status.moving = false;
         w.stops += 1;
         Ok(())
+    }
+
+    fn path(&mut self, req: &PathRequest) -> Result<(), DeviceError> {
+        let now_s = self.clock.now_s();
+        let model = self.model.clone();
+        self.world().path_request(now_s, &model, req)
+    }
+
+    fn path_reports(&mut self) -> Result<PathReports, DeviceError> {
+        let now_s = self.clock.now_s();
+        let mut w = self.world();
+        if let Some(f) = &w.status.fault {
+            return Err(DeviceError::Fault(f.clone()));
+        }
+        Ok(w.path_reports(now_s))
     }
 }

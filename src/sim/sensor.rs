@@ -212,8 +212,20 @@ impl SeamSensor for SimSensor {
         let t_s = self.clock.now_s();
         let mut w = super::lock(&self.world);
         w.readings += 1;
-        let Some(exact) = exact_reading(&mut w) else {
-            return Ok(SeamReading::lost(t_s));
+        w.path_sync(t_s);
+        // On the move the reading that arrives now is the seam averaged over
+        // an exposure that ended a latency ago; at rest it is the seam now.
+        // Either way the sensor stamps the exposure's middle on its clock.
+        let timing = w.timing;
+        let (exact, t_mid_s) = if w.path.is_some() {
+            let t_mid_s = t_s - (timing.sensor_latency_ms + 0.5 * timing.exposure_ms) * 1e-3;
+            (w.exposed_reading(t_mid_s), t_mid_s)
+        } else {
+            (exact_reading(&mut w), t_s)
+        };
+        let stamp_s = timing.sensor_clock().sensor_time_s(t_mid_s);
+        let Some(exact) = exact else {
+            return Ok(SeamReading::lost(t_s).stamped(stamp_s));
         };
         let noise = w.scenario.noise;
         let s_mm = noise.sensor_um * 1e-3;
@@ -234,6 +246,7 @@ impl SeamSensor for SimSensor {
                 zs_mm,
                 rho_deg,
             },
-        ))
+        )
+        .stamped(stamp_s))
     }
 }

@@ -5,8 +5,8 @@
 //! falls at the Cartesian acceleration, slows for the corners ahead (the
 //! centripetal acceleration of the blend), for the reorientation rate, and
 //! for the end of the chain, and takes a new commanded speed as it comes.
-//! The chain may be extended or its part ahead replaced while the robot
-//! moves: that is how teaching on the move re-plans from the readings.
+//! The chain may be extended while the robot moves: teaching on the move
+//! keeps a short look-ahead queued and appends as the readings come.
 
 use nalgebra::UnitQuaternion;
 
@@ -28,6 +28,9 @@ pub struct PathLimits {
 
 /// The integration step of the profile (s).
 const STEP_S: f64 = 0.5e-3;
+/// The sharpest turn a blend rounds (deg); beyond it the robot stops at the
+/// waypoint and turns there (a reversal cannot be blended).
+const MAX_BLENDED_TURN_DEG: f64 = 150.0;
 
 /// A chain of segments the TCP follows without stopping, and where on it the
 /// robot is now.
@@ -67,15 +70,6 @@ impl Trajectory {
             self.cum_mm.push(self.cum_mm[self.cum_mm.len() - 1] + l);
             self.waypoints.push(*w);
         }
-    }
-
-    /// Replace the chain ahead of the next waypoint with `waypoints`: the
-    /// segment the robot is on is kept to its end, so the path never jumps.
-    pub fn replan(&mut self, waypoints: &[Location]) {
-        let k = self.segment().1.min(self.waypoints.len() - 1);
-        self.waypoints.truncate(k + 1);
-        self.cum_mm.truncate(k + 1);
-        self.extend(waypoints);
     }
 
     /// A new commanded speed (the profile reaches it at the acceleration).
@@ -120,8 +114,22 @@ impl Trajectory {
         (to.saturating_sub(1), to)
     }
 
-    /// Half the blend at waypoint `k` (an inner waypoint), in mm.
+    /// The turn of the path at waypoint `k` (an inner waypoint), in radians.
+    fn turn_at(&self, k: usize) -> f64 {
+        let a = self.waypoints[k - 1].position();
+        let w = self.waypoints[k].position();
+        let c = self.waypoints[k + 1].position();
+        let (d1, d2) = ((w - a).normalize(), (c - w).normalize());
+        d1.dot(&d2).clamp(-1.0, 1.0).acos()
+    }
+
+    /// Half the blend at waypoint `k` (an inner waypoint), in mm; none where
+    /// the path turns back on itself (more than [`MAX_BLENDED_TURN_DEG`]):
+    /// the robot stops there and goes back.
     fn blend_at(&self, k: usize) -> f64 {
+        if self.turn_at(k) > MAX_BLENDED_TURN_DEG.to_radians() {
+            return 0.0;
+        }
         let before = self.cum_mm[k] - self.cum_mm[k - 1];
         let after = self.cum_mm[k + 1] - self.cum_mm[k];
         self.limits.blend_mm.min(0.5 * before).min(0.5 * after)
@@ -129,13 +137,9 @@ impl Trajectory {
 
     /// The fastest the robot may go through the corner at waypoint `k`
     /// (mm/s): the blend's radius `R ≈ b / tan(φ/2)` at the acceleration,
-    /// `v = √(a·R)`.
+    /// `v = √(a·R)`; zero at an unblended corner (a stop).
     fn corner_speed(&self, k: usize) -> f64 {
-        let a = self.waypoints[k - 1].position();
-        let w = self.waypoints[k].position();
-        let c = self.waypoints[k + 1].position();
-        let (d1, d2) = ((w - a).normalize(), (c - w).normalize());
-        let phi = d1.dot(&d2).clamp(-1.0, 1.0).acos();
+        let phi = self.turn_at(k);
         if phi < 1e-9 {
             return f64::INFINITY;
         }
@@ -352,7 +356,35 @@ mod tests {
     }
 
     #[test]
-    fn reorientation_slows_the_robot_and_replanning_keeps_the_segment_it_is_on() {
+    fn a_reversal_stops_at_its_waypoint_and_goes_back() {
+        let start = Location::translation(0.0, 0.0, 0.0);
+        let mut tr = Trajectory::new(start, limits());
+        tr.extend(&[
+            Location::translation(0.0, 5.0, 0.0),
+            Location::translation(0.0, -5.0, 0.0),
+            start,
+        ]);
+        let rec = run(&mut tr);
+        assert!(tr.at_rest_at_end(), "stuck at {} mm", tr.travelled_mm());
+        assert!(tr.pose().distance_mm(&start) < 1e-9);
+        // It reached y = 5 and y = −5 (no blend cut the reversals short).
+        let y = |r: &(f64, f64, f64, Location)| r.3.position().y;
+        let top = rec.iter().map(y).fold(f64::MIN, f64::max);
+        let bottom = rec.iter().map(y).fold(f64::MAX, f64::min);
+        assert!(
+            (top - 5.0).abs() < 1e-3 && (bottom + 5.0).abs() < 1e-3,
+            "{top} {bottom}"
+        );
+        // At rest (or nearly) at each reversal.
+        let at_top = rec
+            .iter()
+            .min_by(|a, b| (y(a) - 5.0).abs().total_cmp(&(y(b) - 5.0).abs()))
+            .expect("samples");
+        assert!(at_top.2 < 1.5, "{} mm/s at the reversal", at_top.2);
+    }
+
+    #[test]
+    fn reorientation_slows_the_robot() {
         let start = Location::translation(0.0, 0.0, 0.0);
         let mut tr = Trajectory::new(start, limits());
         // 10 mm with a 45° turn at 90°/s: 0.5 s at least, i.e. ≤ 20 mm/s.
@@ -364,25 +396,6 @@ mod tests {
             tr.pose()
                 .angle_to_deg(&(Location::translation(10.0, 0.0, 0.0) * Location::rx(45.0)))
                 < 1e-6
-        );
-
-        let mut tr = Trajectory::new(start, limits());
-        tr.extend(&[
-            Location::translation(10.0, 0.0, 0.0),
-            Location::translation(20.0, 0.0, 0.0),
-        ]);
-        tr.advance(0.1);
-        let here = tr.pose();
-        tr.replan(&[Location::translation(10.0, 10.0, 0.0)]);
-        assert!(
-            tr.pose().distance_mm(&here) < 1e-9,
-            "replanning moved the robot"
-        );
-        run(&mut tr);
-        assert!(
-            tr.pose()
-                .distance_mm(&Location::translation(10.0, 10.0, 0.0))
-                < 1e-9
         );
     }
 }
