@@ -2,6 +2,10 @@
 //! STOP pre-empting queued work and a running procedure, and a slow GUI that
 //! never blocks the backend.
 
+mod support {
+    pub mod scenarios;
+}
+
 use std::time::{Duration, Instant};
 
 use seampilot::backend::center::CenterParams;
@@ -11,19 +15,14 @@ use seampilot::geometry::Location;
 use seampilot::runtime::{
     Backend, CellConfig, Command, Event, JogFrame, ProcedureOutcome, ProcedureRequest, Snapshot,
 };
-use seampilot::sim::{Scenario, TimeMode};
+use seampilot::sim::TimeMode;
 
-fn paper(noise: &str) -> Scenario {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", &format!("preset = \"{noise}\""));
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
-}
+use support::scenarios::NoisePreset;
 
 fn connect(time: TimeMode) -> Backend {
     let b = Backend::spawn(Box::new(|| {}));
     b.send(Command::Connect(CellConfig::Simulator {
-        scenario: Box::new(paper("none")),
+        scenario: Box::new(support::scenarios::exact_paper()),
         time,
     }))
     .expect("send");
@@ -302,13 +301,7 @@ fn sensor_tcp_calibration_through_the_backend() {
 fn teach_and_replay_through_the_backend() {
     use seampilot::backend::procedure::ProcedureEvent;
     use seampilot::backend::teach::ReplayParams;
-    let text = seampilot::sim::scenario::SHIPPED
-        .iter()
-        .find(|(f, _)| *f == "sine.toml")
-        .expect("shipped")
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"");
-    let scenario = Scenario::from_str_at(&text, "sine.toml", None).expect("valid");
+    let scenario = support::scenarios::shipped("sine.toml", NoisePreset::None);
     let b = Backend::spawn(Box::new(|| {}));
     b.send(Command::Connect(CellConfig::Simulator {
         scenario: Box::new(scenario),
@@ -420,13 +413,7 @@ fn drain(
 #[test]
 fn pause_holds_a_teach_at_rest_resume_goes_on_and_stop_ends_it() {
     use seampilot::backend::teach::TeachEnd;
-    let text = seampilot::sim::scenario::SHIPPED
-        .iter()
-        .find(|(f, _)| *f == "sine.toml")
-        .expect("shipped")
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"");
-    let scenario = Scenario::from_str_at(&text, "sine.toml", None).expect("valid");
+    let scenario = support::scenarios::shipped("sine.toml", NoisePreset::None);
     let b = Backend::spawn(Box::new(|| {}));
     b.send(Command::Connect(CellConfig::Simulator {
         scenario: Box::new(scenario),

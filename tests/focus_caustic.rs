@@ -2,15 +2,20 @@
 //! length and M² come back exactly without noise, upright and tilted, for
 //! the shipped beam and another one.
 
-mod focus_support;
+mod support {
+    pub mod focus;
+    pub mod scenarios;
+}
 
 use seampilot::backend::focus::{FocusMethod, FocusParams, calibrate_focus};
 use seampilot::backend::procedure::{ProcedureEvent, RecordingContext};
 use seampilot::sim::Scenario;
 
+use support::scenarios::NoisePreset;
+
 fn beam_of(s: Scenario, method: FocusMethod) -> (f64, f64, f64, Vec<ProcedureEvent>) {
     let laser = s.laser;
-    let (_sim, mut cell) = focus_support::at_start(s);
+    let (_sim, mut cell) = support::focus::at_start(s);
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let p = FocusParams {
         method,
@@ -59,7 +64,7 @@ fn beam_of(s: Scenario, method: FocusMethod) -> (f64, f64, f64, Vec<ProcedureEve
 
 #[test]
 fn the_shipped_beam() {
-    let s = focus_support::paper("none", focus_support::SHIPPED);
+    let s = support::focus::paper(NoisePreset::None, support::focus::SHIPPED);
     let (d0, zr, m2, events) = beam_of(s, FocusMethod::Best);
     assert!(
         (d0 - 300.0).abs() < 1e-3 && (m2 - 25.0).abs() < 1e-5,
@@ -85,14 +90,10 @@ fn the_shipped_beam() {
 
 #[test]
 fn another_beam() {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"")
-        .replace(
-            "[beam_analyzer]",
-            "[laser]\nm2 = 12.0\nfocus_diameter_um = 220.0\n\n[beam_analyzer]",
-        );
-    let s = Scenario::from_str_at(&text, "paper.toml", None).expect("valid");
+    // Another beam: M² 12, a 220 µm waist (the `[laser]` keys, typed).
+    let mut s = support::scenarios::paper(NoisePreset::None);
+    s.laser.m2 = 12.0;
+    s.laser.focus_diameter_um = 220.0;
     assert!((s.laser.m2 - 12.0).abs() < 1e-12);
     let (d0, _, m2, _) = beam_of(s, FocusMethod::Paper);
     assert!(

@@ -4,10 +4,15 @@
 //! (≤ 30 µm along the beam, ≤ 15 µm across, 1σ). The long runs are in
 //! `seampilot monte-carlo --procedure focus` and `docs/focus-calibration.md`.
 
-mod focus_support;
+mod support {
+    pub mod focus;
+    pub mod scenarios;
+}
 
 use seampilot::backend::focus::{FocusMethod, FocusParams};
 use seampilot::cli::calibrate::{mc_focus, summarise};
+
+use support::scenarios::NoisePreset;
 
 /// The two-sided 99.9 % interval of s/σ for n normal samples (Wilson–Hilferty).
 fn ratio_bounds(n: usize) -> (f64, f64) {
@@ -17,7 +22,7 @@ fn ratio_bounds(n: usize) -> (f64, f64) {
 }
 
 fn check(method: FocusMethod, runs: usize) -> [f64; 3] {
-    let s = focus_support::paper("paper", focus_support::SHIPPED);
+    let s = support::focus::paper(NoisePreset::Paper, support::focus::SHIPPED);
     let p = FocusParams {
         method,
         ..FocusParams::default()

@@ -2,11 +2,16 @@
 //! 1 mm, and a focus 12 mm off that only the coarse search finds — to within
 //! 1 µm, and report where the focus lies in the sensor frame.
 
-mod focus_support;
+mod support {
+    pub mod focus;
+    pub mod scenarios;
+}
 
 use seampilot::backend::focus::{FocusMethod, FocusParams, FocusReport, calibrate_focus};
 use seampilot::backend::procedure::RecordingContext;
 use seampilot::geometry::Location;
+
+use support::scenarios::NoisePreset;
 
 fn exact(method: FocusMethod) -> FocusParams {
     FocusParams {
@@ -22,13 +27,13 @@ fn exact(method: FocusMethod) -> FocusParams {
 }
 
 fn recover(truth: [f64; 6], method: FocusMethod) -> FocusReport {
-    let (sim, mut cell) = focus_support::at_start(focus_support::paper("none", truth));
+    let (sim, mut cell) = support::focus::at_start(support::focus::paper(NoisePreset::None, truth));
     let tools = cell.tools;
     let start = cell.robot.state().expect("state").tcp;
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let r = calibrate_focus(&mut cell, &mut ctx, &exact(method))
         .unwrap_or_else(|e| panic!("{method:?} {truth:?}: {e}"));
-    let e = focus_support::abs_error_um(&r);
+    let e = support::focus::abs_error_um(&r);
     assert!(
         e.iter().all(|v| *v <= 1.0),
         "{method:?} {truth:?}: error {e:?} µm"
@@ -49,7 +54,7 @@ fn recover(truth: [f64; 6], method: FocusMethod) -> FocusReport {
 #[test]
 fn paper_method_recovers_known_offsets() {
     for truth in [
-        focus_support::SHIPPED,
+        support::focus::SHIPPED,
         [1.6, 58.8, 301.7, 0.0, 0.0, 0.0],
         [-1.2, 61.1, 297.6, 0.0, 0.0, 0.0],
     ] {
@@ -60,7 +65,7 @@ fn paper_method_recovers_known_offsets() {
 #[test]
 fn best_method_recovers_known_offsets() {
     for truth in [
-        focus_support::SHIPPED,
+        support::focus::SHIPPED,
         [1.6, 58.8, 301.7, 0.0, 0.0, 0.0],
         [-1.2, 61.1, 297.6, 0.0, 0.0, 0.0],
     ] {
@@ -85,7 +90,8 @@ fn a_far_focus_is_found_by_the_coarse_search() {
 fn sensor_to_laser_transform() {
     // With the true sensor tool in the table, the transform is the true one.
     let truth = [1.6, 58.8, 301.7, 0.0, 0.0, 0.0];
-    let (_sim, mut cell) = focus_support::at_start(focus_support::paper("none", truth));
+    let (_sim, mut cell) =
+        support::focus::at_start(support::focus::paper(NoisePreset::None, truth));
     cell.tools.sensor = cell.truth.as_ref().expect("sim").true_sensor_tool();
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let r = calibrate_focus(&mut cell, &mut ctx, &exact(FocusMethod::Best)).expect("calibrates");

@@ -4,7 +4,10 @@
 //! a lost link, saturation or a beam off the sensor area switch the laser
 //! off before anything else happens.
 
-mod focus_support;
+mod support {
+    pub mod focus;
+    pub mod scenarios;
+}
 
 use std::sync::{Arc, Mutex};
 
@@ -20,6 +23,8 @@ use seampilot::backend::procedure::{
 };
 use seampilot::geometry::{Location, RobotModel};
 use seampilot::sim::SimCell;
+
+use support::scenarios::NoisePreset;
 
 type Journal = Arc<Mutex<Vec<String>>>;
 
@@ -139,8 +144,10 @@ impl ProcedureContext for Meddling {
 
 /// A paper-scenario cell at the focus start with the journalling wrappers.
 fn cell_with_journal() -> (SimCell, Cell, Journal) {
-    let (sim, mut cell) =
-        focus_support::at_start(focus_support::paper("paper", focus_support::SHIPPED));
+    let (sim, mut cell) = support::focus::at_start(support::focus::paper(
+        NoisePreset::Paper,
+        support::focus::SHIPPED,
+    ));
     let journal: Journal = Arc::default();
     let laser = cell.laser.take().expect("laser");
     cell.laser = Some(Box::new(JournalLaser {

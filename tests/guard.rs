@@ -3,19 +3,17 @@
 //! The safety guard: every refusal is a typed error with its numbers, and
 //! nothing moves when it refuses.
 
+mod support {
+    pub mod scenarios;
+}
+
 use seampilot::backend::devices::{DeviceError, MotionKind, MoveRequest, SeamReading};
 use seampilot::backend::guard::SafetyError;
 use seampilot::geometry::{KinematicsError, Location};
-use seampilot::sim::{Scenario, SimCell, TimeMode};
+use seampilot::sim::{SimCell, TimeMode};
 
 fn setup() -> (SimCell, seampilot::backend::Cell) {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"");
-    let sim = SimCell::new(
-        Scenario::from_str_at(&text, "paper.toml", None).expect("valid"),
-        TimeMode::Virtual,
-    );
+    let sim = SimCell::new(support::scenarios::exact_paper(), TimeMode::Virtual);
     let mut cell = sim.cell();
     let start = Location::trans(600.0, 0.0, -190.0, 0.0, 0.0, 0.0) * Location::rx(180.0);
     cell.robot

@@ -3,10 +3,14 @@
 //! expression, STOP, the keyboard STOP, preferences that persist, and every
 //! input widget reachable by name. No file dialog is ever opened.
 
+mod support {
+    pub mod gui;
+    pub mod scenarios;
+}
+
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use seampilot::app::{AppOptions, SeamPilotApp};
 use seampilot::geometry::Location;
@@ -18,81 +22,7 @@ use seampilot::ui::live::Link;
 use seampilot::ui::prefs::{Preferences, STORAGE_KEY};
 use seampilot::ui::theme::ThemeChoice;
 
-type App = Harness<'static, SeamPilotApp>;
-
-fn app(options: AppOptions) -> App {
-    app_with(options, None)
-}
-
-fn app_with(options: AppOptions, storage: Option<MemStorage>) -> App {
-    Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_eframe(move |cc| {
-            let storage = storage.as_ref().map(|s| s as &dyn eframe::Storage);
-            SeamPilotApp::new(&cc.egui_ctx, storage, options)
-        })
-}
-
-/// Step (with short sleeps for the backend thread) until `cond` holds.
-fn run_until(h: &mut App, timeout: Duration, what: &str, cond: impl Fn(&SeamPilotApp) -> bool) {
-    let end = Instant::now() + timeout;
-    loop {
-        h.step();
-        if cond(h.state()) {
-            return;
-        }
-        assert!(Instant::now() < end, "timed out waiting for: {what}");
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-/// Step until the backend has done every command and a snapshot after it arrived.
-fn settle(h: &mut App) {
-    run_until(h, Duration::from_secs(10), "the backend to finish", |a| {
-        a.backend().pending_commands() == 0 && a.live().snapshot.is_some()
-    });
-    // The snapshot sent after the last command is in the channel by now.
-    for _ in 0..3 {
-        h.step();
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-fn connected(h: &mut App) {
-    run_until(
-        h,
-        Duration::from_secs(10),
-        "the simulator to connect",
-        |a| a.live().connection().is_some() && a.live().snapshot.is_some(),
-    );
-    settle(h);
-}
-
-/// Click the widget with this label, and let two frames pass: one to see the
-/// click, one to draw what it changed.
-fn click(h: &mut App, label: &str) {
-    h.get_by_label(label).click();
-    h.step();
-    h.step();
-}
-
-/// Focus a text field by its label and type into it.
-fn type_into(h: &mut App, label: &str, text: &str) {
-    h.get_by_label(label).focus();
-    h.step();
-    h.get_by_label(label).type_text(text);
-    h.step();
-}
-
-fn tcp(h: &App) -> Location {
-    h.state()
-        .live()
-        .snapshot
-        .as_ref()
-        .expect("a snapshot")
-        .robot
-        .tcp
-}
+use support::gui::{app, app_with, click, connected, run_until, settle, tcp, type_into};
 
 #[test]
 fn opens_connected_and_reconnects_through_the_connection_panel() {
@@ -311,7 +241,7 @@ fn preferences_persist_and_live_data_does_not() {
     for live in ["snapshot", "readings", "link", "procedure"] {
         assert!(!text.contains(live), "{live} persisted: {text}");
     }
-    let mut again = app_with(AppOptions::headless(), Some(storage.clone()));
+    let mut again = app_with(AppOptions::headless(), Some(Box::new(storage.clone())));
     again.step();
     let p = again.state().prefs();
     assert_eq!(p.panel, Panel::Log);
@@ -429,13 +359,7 @@ fn hold_to_jog_moves_while_held_and_halts_on_release() {
 fn the_connection_panel_opens_the_serial_cell_on_a_pty() {
     use seampilot::sim::device::{DeviceConfig, spawn_pty};
     use seampilot::sim::{Scenario, SimCell};
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"");
-    let sim = SimCell::new(
-        Scenario::from_str_at(&text, "paper.toml", None).expect("valid"),
-        TimeMode::Virtual,
-    );
+    let sim = SimCell::new(support::scenarios::exact_paper(), TimeMode::Virtual);
     let device = spawn_pty(&sim, DeviceConfig::default()).expect("pty");
     let analyzer = device.analyzer_port.clone().expect("the analyzer's line");
     let mut h = app(AppOptions::headless());

@@ -6,8 +6,13 @@
 //! left by an interrupted teach is offered and recovered. No file dialog is
 //! ever opened.
 
+mod support {
+    pub mod gui;
+    pub mod scenarios;
+}
+
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
@@ -25,62 +30,13 @@ use seampilot::sim::TimeMode;
 use seampilot::ui::actions::{Action, ConnectRequest};
 use seampilot::ui::prefs::ScenarioRef;
 
-type App = Harness<'static, SeamPilotApp>;
+use support::gui::{App, app, click, run_until, settle, tcp};
+use support::scenarios::{NoisePreset, shipped_file};
 
-fn app(options: AppOptions) -> App {
-    Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_eframe(move |cc| SeamPilotApp::new(&cc.egui_ctx, None, options))
-}
-
-fn run_until(h: &mut App, timeout: Duration, what: &str, cond: impl Fn(&SeamPilotApp) -> bool) {
-    let end = Instant::now() + timeout;
-    loop {
-        h.step();
-        if cond(h.state()) {
-            return;
-        }
-        assert!(Instant::now() < end, "timed out waiting for: {what}");
-        std::thread::sleep(Duration::from_millis(2));
-    }
-}
-
-fn settle(h: &mut App) {
-    run_until(h, Duration::from_secs(20), "the backend to finish", |a| {
-        a.backend().pending_commands() == 0 && a.live().snapshot.is_some()
-    });
-    for _ in 0..3 {
-        h.step();
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-fn click(h: &mut App, label: &str) {
-    // The side columns scroll on a small screen: bring the widget into view.
-    h.get_by_label(label).scroll_to_me();
-    h.step();
-    h.get_by_label(label).click();
-    h.step();
-    h.step();
-}
-
-/// The shipped sine plate with the given noise preset, as a scenario file.
-fn sine_file(dir: &Path, preset: &str) -> PathBuf {
-    let text = seampilot::sim::scenario::SHIPPED
-        .iter()
-        .find(|(f, _)| *f == "sine.toml")
-        .expect("shipped")
-        .1
-        .replace("preset = \"paper\"", &format!("preset = \"{preset}\""));
-    let path = dir.join(format!("sine-{preset}.toml"));
-    std::fs::write(&path, text).expect("write the scenario");
-    path
-}
-
-/// The app on the sine plate, paths into `paths`, the sensor tool set to the
+/// The app on the noise-free sine plate, paths into `paths`, the sensor tool set to the
 /// simulator's truth (as after a perfect TCP calibration), on the teach panel.
-fn sine_app(dir: &Path, preset: &str, time: TimeMode) -> App {
-    let scenario = sine_file(dir, preset);
+fn sine_app(dir: &Path, time: TimeMode) -> App {
+    let scenario = shipped_file(dir, "sine.toml", NoisePreset::None);
     let mut h = app(AppOptions {
         connect_on_start: false,
         sensor_stream: false,
@@ -117,16 +73,6 @@ fn teach_start(h: &App) -> Location {
         .connection()
         .and_then(|c| c.layout.teach_start)
         .expect("the sine plate gives a teach start")
-}
-
-fn tcp(h: &App) -> Location {
-    h.state()
-        .live()
-        .snapshot
-        .as_ref()
-        .expect("snapshot")
-        .robot
-        .tcp
 }
 
 /// Move to the teach start through the panel (asks first) and start teaching.
@@ -175,7 +121,7 @@ fn files_ending(dir: &Path, end: &str) -> Vec<PathBuf> {
 #[test]
 fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    let mut h = sine_app(dir.path(), TimeMode::Virtual);
     move_and_start(&mut h);
     run_until(&mut h, Duration::from_mins(1), "the teach to end", |a| {
         a.panels().teach.report().is_some() || a.panels().teach.error().is_some()
@@ -260,7 +206,7 @@ fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
 fn pause_resume_and_stop_mid_teach_keep_the_locations() {
     let dir = tempfile::tempdir().expect("tempdir");
     // Real time, 20× sped up: the teach is mid-motion when STOP lands.
-    let mut h = sine_app(dir.path(), "none", TimeMode::Real { speed: 20.0 });
+    let mut h = sine_app(dir.path(), TimeMode::Real { speed: 20.0 });
     move_and_start(&mut h);
     // Past the 8 end stops at the start, some way along the seam.
     run_until(&mut h, Duration::from_secs(20), "a few locations", |a| {
@@ -357,7 +303,7 @@ fn an_interrupted_teach_is_offered_and_recovered() {
         .expect("append");
     }
     drop(w);
-    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    let mut h = sine_app(dir.path(), TimeMode::Virtual);
     h.get_by_label_contains("teach-sine.journal.jsonl");
     h.get_by_label_contains("12 locations, did not end normally");
     click(&mut h, teach::RECOVER_LABEL);
@@ -457,7 +403,7 @@ fn plots_snapshot() {
 #[test]
 fn method_and_step_are_preferences_and_declining_moves_nothing() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    let mut h = sine_app(dir.path(), TimeMode::Virtual);
     h.get_by_label_contains("predicts the curve");
     click(&mut h, "Paper");
     h.get_by_label_contains("7 steps exactly");
@@ -511,7 +457,7 @@ fn method_and_step_are_preferences_and_declining_moves_nothing() {
 #[test]
 fn a_laser_replay_puts_the_true_focus_on_the_seam() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let mut h = sine_app(dir.path(), "none", TimeMode::Virtual);
+    let mut h = sine_app(dir.path(), TimeMode::Virtual);
     // Both tools as calibrated perfectly: the focus lands where the sensor saw the seam.
     let laser = h
         .state()

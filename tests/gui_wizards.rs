@@ -6,10 +6,13 @@
 //! calibration moves the robot. No file dialog is ever opened (no test
 //! clicks "Save tool file…").
 
-use std::time::{Duration, Instant};
+mod support {
+    pub mod gui;
+}
+
+use std::time::Duration;
 
 use egui::accesskit::Role;
-use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
 use seampilot::app::{AppOptions, SeamPilotApp};
 use seampilot::backend::cell::ToolKind;
@@ -25,7 +28,7 @@ use seampilot::runtime::{ProcedureKind, ProcedureOutcome};
 use seampilot::sim::TimeMode;
 use seampilot::ui::live::TimeSource;
 
-type App = Harness<'static, SeamPilotApp>;
+use support::gui::{App, click, run_until, settle};
 
 /// The application on the default (paper) scenario, deterministic: virtual
 /// or real time, fixed clock, no sensor stream, no port listing.
@@ -39,58 +42,13 @@ fn app(time: TimeMode) -> App {
         sensor_stream: false,
         list_ports: false,
     };
-    Harness::builder()
-        .with_size(egui::vec2(1366.0, 768.0))
-        .build_eframe(move |cc| SeamPilotApp::new(&cc.egui_ctx, None, options))
-}
-
-/// Step (with short sleeps for the backend thread) until `cond` holds.
-fn run_until(h: &mut App, timeout: Duration, what: &str, cond: impl Fn(&SeamPilotApp) -> bool) {
-    let end = Instant::now() + timeout;
-    loop {
-        h.step();
-        if cond(h.state()) {
-            return;
-        }
-        if Instant::now() > end {
-            let log: Vec<&str> = h
-                .state()
-                .live()
-                .log
-                .iter()
-                .map(|e| e.message.as_str())
-                .collect();
-            panic!("timed out waiting for: {what}; the log: {log:#?}");
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-}
-
-/// Step until the backend has done every command and drawn what followed.
-fn settle(h: &mut App) {
-    run_until(h, Duration::from_secs(20), "the backend to finish", |a| {
-        a.backend().pending_commands() == 0 && a.live().snapshot.is_some()
-    });
-    for _ in 0..3 {
-        h.step();
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    support::gui::app(options)
 }
 
 fn connected(time: TimeMode) -> App {
     let mut h = app(time);
-    run_until(&mut h, Duration::from_secs(10), "the simulator", |a| {
-        a.live().connection().is_some() && a.live().snapshot.is_some()
-    });
-    settle(&mut h);
+    support::gui::connected(&mut h);
     h
-}
-
-/// Click the button with this label; two frames: one sees the click, one draws.
-fn click(h: &mut App, label: &str) {
-    h.get_by_role_and_label(Role::Button, label).click();
-    h.step();
-    h.step();
 }
 
 fn record_assumed(f: &ToolFile) -> [f64; 6] {

@@ -4,6 +4,10 @@
 //! waits accordingly (within its bounds), so the cell keeps working instead
 //! of failing every request with a timeout.
 
+mod support {
+    pub mod scenarios;
+}
+
 use std::time::{Duration, Instant};
 
 use seampilot::backend::devices::{MotionKind, MoveRequest};
@@ -12,10 +16,7 @@ use seampilot::sim::device::{DeviceConfig, pty_cell};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
 fn scenario() -> Scenario {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"");
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
+    support::scenarios::exact_paper()
 }
 
 #[test]

@@ -2,6 +2,10 @@
 //! in-process pipes: measurements through its codec, errors mapped back to
 //! the device errors, and the line re-opened after the analyzer hung up.
 
+mod support {
+    pub mod scenarios;
+}
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -40,10 +44,7 @@ impl Connector for Analyzers {
 }
 
 fn exact() -> Scenario {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"");
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
+    support::scenarios::exact_paper()
 }
 
 fn over_the_analyzer(cell: &mut Cell) {

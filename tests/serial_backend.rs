@@ -4,6 +4,10 @@
 //! behind it discarded), disconnect (the robot stopped first), and a port that
 //! cannot be opened (the reason names it).
 
+mod support {
+    pub mod scenarios;
+}
+
 use std::time::{Duration, Instant};
 
 use seampilot::backend::CellMode;
@@ -15,10 +19,7 @@ use seampilot::sim::device::{DeviceConfig, RunningDevice, spawn_pty};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
 fn paper_without_noise() -> Scenario {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", "preset = \"none\"");
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
+    support::scenarios::exact_paper()
 }
 
 fn wait_for(b: &Backend, timeout: Duration, mut pred: impl FnMut(&Event) -> bool) -> Event {

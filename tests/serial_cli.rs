@@ -12,66 +12,15 @@
 //! the in-process run's, while the robot's per-move errors (drawn in the
 //! order of the moves) are shared as long as both runs make the same moves.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
+mod support {
+    pub mod device;
+}
+
+use std::process::Command;
 
 use serde_json::Value;
 
-/// `seampilot sim-device` as a child process, killed when dropped.
-struct SimDevice {
-    child: Child,
-    port: String,
-}
-
-impl SimDevice {
-    fn start(scenario: &str) -> Self {
-        Self::start_with(scenario, &["--max-s", "60"], false).0
-    }
-
-    /// With more `sim-device` options; with `analyzer`, also the analyzer's
-    /// port (its second line: only for a scenario with an analyzer).
-    fn start_with(scenario: &str, options: &[&str], analyzer: bool) -> (Self, Option<String>) {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_seampilot"))
-            .args(["sim-device", "--scenario", scenario])
-            .args(options)
-            .stdout(Stdio::piped())
-            .spawn()
-            .expect("sim-device starts");
-        let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
-        let mut first = String::new();
-        stdout.read_line(&mut first).expect("first line");
-        let port = first
-            .trim()
-            .strip_prefix("device: ")
-            .unwrap_or_else(|| panic!("first line: {first}"))
-            .to_owned();
-        let analyzer = analyzer.then(|| {
-            let mut second = String::new();
-            stdout.read_line(&mut second).expect("second line");
-            second
-                .trim()
-                .strip_prefix("analyzer: ")
-                .unwrap_or_else(|| panic!("second line: {second}"))
-                .to_owned()
-        });
-        // The rest (the analyzer's port, the counters at the end) is not
-        // needed; keep reading so the child never blocks on a full pipe.
-        std::thread::spawn(move || {
-            let mut sink = String::new();
-            while stdout.read_line(&mut sink).is_ok_and(|n| n > 0) {
-                sink.clear();
-            }
-        });
-        (Self { child, port }, analyzer)
-    }
-}
-
-impl Drop for SimDevice {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+use support::device::SimDevice;
 
 fn seampilot(args: &[&str]) -> (bool, Value, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_seampilot"))

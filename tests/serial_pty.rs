@@ -7,8 +7,13 @@
 //! lines, and `seampilot sense --port` against `seampilot sim-device`
 //! running as a child process.
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Command, Stdio};
+mod support {
+    pub mod device;
+    pub mod scenarios;
+}
+
+use std::io::Write;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use seampilot::backend::center::{CenterParams, center_on_seam};
@@ -23,11 +28,11 @@ use seampilot::serial::protocol::{
 use seampilot::sim::device::{DeviceConfig, PtyCell, pty_cell, spawn_pty};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
-fn scenario(noise: &str) -> Scenario {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", &format!("preset = \"{noise}\""));
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
+use support::device::SimDevice;
+use support::scenarios::NoisePreset;
+
+fn scenario(noise: NoisePreset) -> Scenario {
+    support::scenarios::paper(noise)
 }
 
 fn timings() -> LinkTimings {
@@ -37,12 +42,12 @@ fn timings() -> LinkTimings {
     }
 }
 
-fn over_pty(noise: &str) -> PtyCell {
+fn over_pty(noise: NoisePreset) -> PtyCell {
     let sim = SimCell::new(scenario(noise), TimeMode::Virtual);
     pty_cell(sim, DeviceConfig::default(), timings()).expect("pty cell")
 }
 
-fn in_process(noise: &str) -> (SimCell, Cell) {
+fn in_process(noise: NoisePreset) -> (SimCell, Cell) {
     let sim = SimCell::new(scenario(noise), TimeMode::Virtual);
     let cell = sim.cell();
     (sim, cell)
@@ -78,8 +83,8 @@ fn point(cell: &mut Cell, n: usize) -> SeamPoint {
 
 #[test]
 fn without_noise_the_pty_gives_the_in_process_numbers() {
-    let mut pc = over_pty("none");
-    let (_sim, mut local) = in_process("none");
+    let mut pc = over_pty(NoisePreset::None);
+    let (_sim, mut local) = in_process(NoisePreset::None);
     assert_eq!(pc.cell.layout, local.layout);
     assert_eq!(pc.cell.tools, local.tools);
     for cell in [&mut pc.cell, &mut local] {
@@ -140,8 +145,8 @@ fn true_tcp(cell: &Cell) -> Location {
 
 #[test]
 fn center_on_seam_over_the_pty_ends_where_it_does_in_process() {
-    let mut pc = over_pty("none");
-    let (sim, mut local) = in_process("none");
+    let mut pc = over_pty(NoisePreset::None);
+    let (sim, mut local) = in_process(NoisePreset::None);
     let start = poses(&local)[2];
     let p = CenterParams::default();
     let mut results = Vec::new();
@@ -169,8 +174,8 @@ fn center_on_seam_over_the_pty_ends_where_it_does_in_process() {
 
 #[test]
 fn with_the_papers_noise_the_pty_agrees_within_the_noise() {
-    let mut pc = over_pty("paper");
-    let (_sim, mut local) = in_process("paper");
+    let mut pc = over_pty(NoisePreset::Paper);
+    let (_sim, mut local) = in_process(NoisePreset::Paper);
     for cell in [&mut pc.cell, &mut local] {
         cell.use_tool(ToolKind::Sensor).expect("tool");
     }
@@ -193,7 +198,7 @@ fn with_the_papers_noise_the_pty_agrees_within_the_noise() {
 
 #[test]
 fn stop_halts_a_real_time_motion_part_way() {
-    let sim = SimCell::new(scenario("none"), TimeMode::Real { speed: 1.0 });
+    let sim = SimCell::new(scenario(NoisePreset::None), TimeMode::Real { speed: 1.0 });
     let mut pc = pty_cell(sim, DeviceConfig::default(), timings()).expect("pty cell");
     pc.cell.use_tool(ToolKind::Sensor).expect("tool");
     let from = pc.cell.robot.state().expect("where").tcp;
@@ -232,7 +237,7 @@ fn stop_halts_a_real_time_motion_part_way() {
 #[test]
 fn the_controller_stops_the_arm_when_the_pc_falls_silent() {
     // A bare PC that sends one motion by hand and then nothing at all.
-    let sim = SimCell::new(scenario("none"), TimeMode::Real { speed: 1.0 });
+    let sim = SimCell::new(scenario(NoisePreset::None), TimeMode::Real { speed: 1.0 });
     let from = sim.cell().robot.state().expect("where").tcp;
     let cfg = DeviceConfig {
         watchdog_ms: 200.0,
@@ -283,8 +288,8 @@ fn the_controller_stops_the_arm_when_the_pc_falls_silent() {
 
 #[test]
 fn laser_and_beam_analyzer_on_their_lines() {
-    let mut pc = over_pty("none");
-    let (_sim, mut local) = in_process("none");
+    let mut pc = over_pty(NoisePreset::None);
+    let (_sim, mut local) = in_process(NoisePreset::None);
     assert!(pc.device.analyzer_port.is_some());
     let rated = pc.cell.analyzer().expect("analyzer").info().rated_power_w;
     assert!((rated - local.analyzer().expect("analyzer").info().rated_power_w).abs() < 0.005);
@@ -351,29 +356,14 @@ fn sense(args: &[&str]) -> serde_json::Value {
 
 #[test]
 fn sense_over_sim_device_as_a_child_process() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_seampilot"))
-        .args(["sim-device", "--scenario", "paper", "--max-s", "20"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("sim-device starts");
-    let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
-    let mut first = String::new();
-    stdout.read_line(&mut first).expect("first line");
-    let port = first
-        .trim()
-        .strip_prefix("device: ")
-        .unwrap_or_else(|| panic!("first line: {first}"))
-        .to_owned();
-    let mut second = String::new();
-    stdout.read_line(&mut second).expect("second line");
-    assert!(second.starts_with("analyzer: /dev/"), "{second}");
+    let (dev, analyzer) = SimDevice::start_with("paper", &["--max-s", "20"], true);
+    let analyzer = analyzer.expect("the analyzer's line");
+    assert!(analyzer.starts_with("/dev/"), "analyzer: {analyzer}");
+    let port = dev.port.clone();
     let at = "trans(600,0,-200,0,0,0):rx(180):trans(0.5,1,-2)";
     let serial = sense(&["--port", &port, "--scenario", "paper", "--at", at, "--json"]);
     let local = sense(&["--scenario", "paper", "--at", at, "--json"]);
-    let _ = child.kill();
-    let _ = child.wait();
-    let mut rest = String::new();
-    let _ = stdout.read_to_string(&mut rest);
+    drop(dev);
     assert_eq!(serial["valid"], true, "{serial}");
     // Same robot error on both sides (the same single move); sensor noise
     // 40 µm per reading: within 5σ of a difference.

@@ -1,6 +1,10 @@
 //! The simulated cell against hand-worked geometry, the paper's eq. 5 and 6,
 //! its noise statistics, the beam, the workpieces and bad scenario files.
 
+mod support {
+    pub mod scenarios;
+}
+
 use nalgebra::Vector3;
 use seampilot::backend::devices::{MotionKind, MoveRequest, SeamPoint};
 use seampilot::backend::{Cell, ToolKind};
@@ -8,14 +12,14 @@ use seampilot::geometry::Location;
 use seampilot::sim::workpiece::{SeamShape, Workpiece};
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
-fn scenario(noise: &str) -> Scenario {
-    let mut text = seampilot::sim::scenario::SHIPPED[0].1.to_owned();
-    text = text.replace("preset = \"paper\"", &format!("preset = \"{noise}\""));
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
+use support::scenarios::NoisePreset;
+
+fn scenario(noise: NoisePreset) -> Scenario {
+    support::scenarios::paper(noise)
 }
 
 fn exact() -> (SimCell, Cell) {
-    let sim = SimCell::new(scenario("none"), TimeMode::Virtual);
+    let sim = SimCell::new(scenario(NoisePreset::None), TimeMode::Virtual);
     let cell = sim.cell();
     (sim, cell)
 }
@@ -192,7 +196,7 @@ fn eq6_holds_on_the_plate_and_needs_the_xs_term_off_it() {
 
 #[test]
 fn noise_statistics_match_the_configuration() {
-    let sim = SimCell::new(scenario("paper"), TimeMode::Virtual);
+    let sim = SimCell::new(scenario(NoisePreset::Paper), TimeMode::Virtual);
     let mut cell = sim.cell();
     go(&mut cell, over_seam());
     let n = 4000;
@@ -232,7 +236,7 @@ fn noise_statistics_match_the_configuration() {
 
 #[test]
 fn beam_diameter_at_the_waist_and_one_rayleigh_length() {
-    let sim = SimCell::new(scenario("none"), TimeMode::Virtual);
+    let sim = SimCell::new(scenario(NoisePreset::None), TimeMode::Virtual);
     let sc = sim.scenario();
     let zr = sc.laser.rayleigh_mm();
     let mut cell = sim.cell();

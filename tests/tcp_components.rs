@@ -2,13 +2,18 @@
 //! the measure method, each against the simulator's true tool: one rotation
 //! set on the noise-free cell gives its two components exactly.
 
-mod tcp_support;
+mod support {
+    pub mod scenarios;
+    pub mod tcp;
+}
 
 use seampilot::backend::center::{CenterParams, center_on_seam};
 use seampilot::backend::procedure::{Axis, RecordingContext};
 use seampilot::backend::tcp::components::{LMethod, offset_in_tool};
 use seampilot::backend::tcp::measure::{MeasureSettings, Motion, SetSpec, rotation_set};
 use seampilot::geometry::Location;
+
+use support::scenarios::NoisePreset;
 
 const THETA: [f64; 3] = [18.0, 28.0, 35.0];
 
@@ -31,8 +36,13 @@ fn measure(
     xs_term: bool,
 ) -> ([Option<f64>; 3], [f64; 3]) {
     let assumed = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0];
-    let s = tcp_support::custom("none", assumed, truth, [650.0, 0.0, -600.0, 0.0, 0.0, 0.0]);
-    let (_sim, mut cell) = tcp_support::at_start(s);
+    let s = support::tcp::custom(
+        NoisePreset::None,
+        assumed,
+        truth,
+        [650.0, 0.0, -600.0, 0.0, 0.0, 0.0],
+    );
+    let (_sim, mut cell) = support::tcp::at_start(s);
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let c = center_on_seam(&mut cell, &mut ctx, &CenterParams::default()).expect("centres");
     let base = c.location * Location::translation(0.0, 0.0, -lift_mm);

@@ -3,12 +3,17 @@
 //! reach, no convergence (with the history), an abort mid-procedure, and a
 //! bad measurement the least-squares method flags and leaves out.
 
-mod tcp_support;
+mod support {
+    pub mod scenarios;
+    pub mod tcp;
+}
 
 use seampilot::backend::devices::{DeviceError, SeamReading, SeamSensor, SensorInfo};
 use seampilot::backend::procedure::{ProcedureError, ProcedureEvent, RecordingContext};
 use seampilot::backend::tcp::{TcpMethod, TcpParams, calibrate_tcp};
 use seampilot::sim::Scenario;
+
+use support::scenarios::NoisePreset;
 
 const ASSUMED: [f64; 6] = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0];
 const FLAT: [f64; 6] = [600.0, 0.0, -200.0, 0.0, 0.0, 0.0];
@@ -27,7 +32,7 @@ fn fails(
     p: &TcpParams,
     ctx_abort: Option<usize>,
 ) -> (ProcedureError, Vec<ProcedureEvent>) {
-    let (sim, mut cell) = tcp_support::at_start(s);
+    let (sim, mut cell) = support::tcp::at_start(s);
     let tools = cell.tools;
     let stops = sim.world().stops;
     let mut ctx = RecordingContext::new(cell.stop.clone());
@@ -47,7 +52,12 @@ fn fails(
 fn seam_lost_during_a_rotation() {
     // A narrow view (±1 mm across) and a 3 mm error along xA: turning 35°
     // about zA carries the real TCP 1.7 mm off the seam.
-    let mut s = tcp_support::custom("none", ASSUMED, [3.0, 0.0, 250.0, 0.0, 0.0, 0.0], FLAT);
+    let mut s = support::tcp::custom(
+        NoisePreset::None,
+        ASSUMED,
+        [3.0, 0.0, 250.0, 0.0, 0.0, 0.0],
+        FLAT,
+    );
     s.sensor.info.fov_y_mm = 1.0;
     let (e, _) = fails(s, &paper(TcpParams::default()), None);
     match &e {
@@ -63,13 +73,13 @@ fn target_out_of_reach() {
     // not even at half the paper's angles. The pre-flight check refuses it
     // before the procedure moves the robot, names the pose and says how far
     // to move the plates.
-    let s = tcp_support::custom(
-        "none",
+    let s = support::tcp::custom(
+        NoisePreset::None,
         ASSUMED,
         [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
         [880.0, 0.0, -200.0, 0.0, 0.0, 0.0],
     );
-    let (_sim, mut cell) = tcp_support::at_start(s);
+    let (_sim, mut cell) = support::tcp::at_start(s);
     let before = cell.robot.state().expect("state").joints;
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let e =
@@ -90,13 +100,13 @@ fn target_out_of_reach() {
     );
     // The best method plans around what it cannot reach: 855 mm out, where
     // two thirds of its candidate poses are out of reach, it still calibrates.
-    let s = tcp_support::custom(
-        "none",
+    let s = support::tcp::custom(
+        NoisePreset::None,
         ASSUMED,
         [0.8, -0.5, 251.2, 0.0, 0.0, 0.0],
         [840.0, 0.0, -200.0, 0.0, 0.0, 0.0],
     );
-    let (_sim, mut cell) = tcp_support::at_start(s);
+    let (_sim, mut cell) = support::tcp::at_start(s);
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let p = TcpParams {
         verify: false,
@@ -110,7 +120,7 @@ fn target_out_of_reach() {
         b.plan.reachable,
         b.plan.candidates
     );
-    assert!(tcp_support::abs_error_um(&r).iter().all(|v| *v <= 1.0));
+    assert!(support::tcp::abs_error_um(&r).iter().all(|v| *v <= 1.0));
     assert!(
         r.predicted_sigma_um.iter().all(|s| *s <= 40.0),
         "{:?}",
@@ -126,7 +136,7 @@ fn no_convergence_reports_the_history() {
         max_iterations: 3,
         ..TcpParams::default()
     });
-    let (e, events) = fails(tcp_support::paper("paper"), &p, None);
+    let (e, events) = fails(support::tcp::paper(NoisePreset::Paper), &p, None);
     let ProcedureError::NoConvergence {
         iterations,
         last_v_um,
@@ -166,14 +176,14 @@ fn abort_mid_procedure() {
             method,
             ..TcpParams::default()
         };
-        let (e, _) = fails(tcp_support::paper("paper"), &p, Some(25));
+        let (e, _) = fails(support::tcp::paper(NoisePreset::Paper), &p, Some(25));
         assert_eq!(e, ProcedureError::Aborted, "{method:?}");
     }
 }
 
 #[test]
 fn declined_start_moves_nothing() {
-    let (sim, mut cell) = tcp_support::at_start(tcp_support::paper("paper"));
+    let (sim, mut cell) = support::tcp::at_start(support::tcp::paper(NoisePreset::Paper));
     let moves = sim.world().moves;
     let mut ctx = RecordingContext::new(cell.stop.clone());
     ctx.policy = seampilot::backend::procedure::ConfirmPolicy::Decline;
@@ -212,7 +222,12 @@ impl SeamSensor for Corrupting {
 #[test]
 fn a_bad_measurement_is_flagged_and_left_out() {
     let truth = [0.8, -0.5, 251.2, 0.0, 0.0, 0.0];
-    let (_sim, mut cell) = tcp_support::at_start(tcp_support::custom("none", ASSUMED, truth, FLAT));
+    let (_sim, mut cell) = support::tcp::at_start(support::tcp::custom(
+        NoisePreset::None,
+        ASSUMED,
+        truth,
+        FLAT,
+    ));
     // Without noise, center on seam takes two averaged readings (16 each),
     // then every pose 10: readings 82..92 are the sixth pose's.
     let inner = std::mem::replace(&mut cell.sensor, Box::new(NoSensor));
@@ -234,7 +249,7 @@ fn a_bad_measurement_is_flagged_and_left_out() {
     let f = b.estimate.flagged[0];
     assert_eq!(f.index, 5, "{f:?}");
     assert!((f.residual_um[0] - 400.0).abs() < 1.0, "{f:?}");
-    let e = tcp_support::abs_error_um(&r);
+    let e = support::tcp::abs_error_um(&r);
     assert!(e.iter().all(|v| *v <= 1.0), "{e:?}");
     assert!(ctx.events.iter().any(
         |ev| matches!(ev, ProcedureEvent::Log { message } if message.contains("bad measurement"))

@@ -4,11 +4,16 @@
 //! iterations of the paper's procedure. The long runs are in
 //! `seampilot monte-carlo` and `docs/tcp-calibration.md`.
 
-mod tcp_support;
+mod support {
+    pub mod scenarios;
+    pub mod tcp;
+}
 
 use seampilot::backend::procedure::{ProcedureError, RecordingContext};
 use seampilot::backend::tcp::{TcpMethod, TcpParams, calibrate_tcp};
 use seampilot::cli::calibrate::{mc_tcp, mc_tcp_params, summarise};
+
+use support::scenarios::NoisePreset;
 
 /// The two-sided 99.9 % interval of s/σ for n samples of a normal
 /// distribution (Wilson–Hilferty approximation of the χ² quantiles).
@@ -22,7 +27,7 @@ fn ratio_bounds(n: usize) -> (f64, f64) {
 /// The empirical over the predicted σ must lie in the sampling interval, widened by
 /// `model` for what the prediction leaves out (the stop rules' selection).
 fn check(method: &str, runs: usize, model: f64) -> [f64; 3] {
-    let s = tcp_support::paper("paper");
+    let s = support::tcp::paper(NoisePreset::Paper);
     let p = mc_tcp_params(method).expect("method");
     let m = summarise("tcp", method, 1, &mc_tcp(&s, &p, runs, 1, 0));
     assert_eq!(m.failed, 0, "{:?}", m.failures);
@@ -63,7 +68,7 @@ fn best_method_spread_matches_its_covariance_and_the_target() {
 fn best_takes_no_longer_than_three_paper_iterations() {
     // Three iterations of the paper's procedure (never settling), timed on
     // the cell's clock from the operator's start.
-    let (_sim, mut cell) = tcp_support::at_start(tcp_support::paper("paper"));
+    let (_sim, mut cell) = support::tcp::at_start(support::tcp::paper(NoisePreset::Paper));
     let t0 = cell.now_s();
     let p = TcpParams {
         method: TcpMethod::Paper,
@@ -81,7 +86,7 @@ fn best_takes_no_longer_than_three_paper_iterations() {
         e.err()
     );
     let paper3_s = cell.now_s() - t0;
-    let (_sim, mut cell) = tcp_support::at_start(tcp_support::paper("paper"));
+    let (_sim, mut cell) = support::tcp::at_start(support::tcp::paper(NoisePreset::Paper));
     let p = TcpParams {
         verify: false,
         ..TcpParams::default()

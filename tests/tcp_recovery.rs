@@ -2,10 +2,15 @@
 //! above 1 mm, and with the plates placed off-axis and slightly tilted — to
 //! within 1 µm, and verify them (Fig. 4).
 
-mod tcp_support;
+mod support {
+    pub mod scenarios;
+    pub mod tcp;
+}
 
 use seampilot::backend::procedure::RecordingContext;
 use seampilot::backend::tcp::{TcpMethod, TcpParams, calibrate_tcp};
+
+use support::scenarios::NoisePreset;
 
 fn exact_params(method: TcpMethod) -> TcpParams {
     TcpParams {
@@ -23,13 +28,17 @@ fn exact_params(method: TcpMethod) -> TcpParams {
 
 fn recover(truth: [f64; 6], plates: [f64; 6], method: TcpMethod) {
     let assumed = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0];
-    let (sim, mut cell) =
-        tcp_support::at_start(tcp_support::custom("none", assumed, truth, plates));
+    let (sim, mut cell) = support::tcp::at_start(support::tcp::custom(
+        NoisePreset::None,
+        assumed,
+        truth,
+        plates,
+    ));
     let tools_before = cell.tools;
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let r = calibrate_tcp(&mut cell, &mut ctx, &exact_params(method))
         .unwrap_or_else(|e| panic!("{method:?} {truth:?} {plates:?}: {e}"));
-    let e = tcp_support::abs_error_um(&r);
+    let e = support::tcp::abs_error_um(&r);
     assert!(
         e.iter().all(|v| *v <= 1.0),
         "{method:?} {truth:?} {plates:?}: error {e:?} µm"

@@ -5,15 +5,20 @@
 //! the same Δ and fewer still at the same error; each improvement switches
 //! off and shows in the report.
 
-mod teach_support;
+mod support {
+    pub mod scenarios;
+    pub mod teach;
+}
 
 use seampilot::backend::teach::{TeachEnd, TeachOptions, TeachParams};
-use teach_support::{helix_kappa, shipped, teach_on};
+
+use support::scenarios::NoisePreset;
+use support::teach::{helix_kappa, shipped, teach_on};
 
 #[test]
 fn on_exact_geometry_the_path_follows_the_seam() {
     for name in ["sine", "helix"] {
-        let r = teach_on(shipped(name, "none", 1), &TeachParams::best(1.0));
+        let r = teach_on(shipped(name, NoisePreset::None, 1), &TeachParams::best(1.0));
         assert_eq!(r.ended, TeachEnd::SeamLost, "{name}: {}", r.end_message);
         let a = r.accuracy.expect("simulator");
         // The locations are on the seam; between them (1 mm apart) a chord
@@ -35,8 +40,14 @@ fn with_the_papers_noise_the_targets_are_met_on_the_sine_plate_and_the_helix() {
     for (name, seeds) in [("sine", [1, 2]), ("helix", [7, 8])] {
         let mut squares = Vec::new();
         for seed in seeds {
-            let best = teach_on(shipped(name, "paper", seed), &TeachParams::best(1.0));
-            let paper = teach_on(shipped(name, "paper", seed), &TeachParams::paper(2.0));
+            let best = teach_on(
+                shipped(name, NoisePreset::Paper, seed),
+                &TeachParams::best(1.0),
+            );
+            let paper = teach_on(
+                shipped(name, NoisePreset::Paper, seed),
+                &TeachParams::paper(2.0),
+            );
             assert_eq!(
                 best.ended,
                 TeachEnd::SeamLost,
@@ -62,7 +73,7 @@ fn with_the_papers_noise_the_targets_are_met_on_the_sine_plate_and_the_helix() {
 
 #[test]
 fn half_the_stops_at_the_same_step_and_fewer_still_at_the_same_error() {
-    let sc = || shipped("sine", "paper", 3);
+    let sc = || shipped("sine", NoisePreset::Paper, 3);
     // Same Δ: the paper stops at loc2 and at loc5; the best method once.
     let paper = teach_on(sc(), &TeachParams::paper(2.0));
     let plain = TeachParams {
@@ -99,7 +110,7 @@ fn half_the_stops_at_the_same_step_and_fewer_still_at_the_same_error() {
 
 #[test]
 fn every_improvement_switches_off_and_is_reported() {
-    let sc = || shipped("helix", "paper", 7);
+    let sc = || shipped("helix", NoisePreset::Paper, 7);
     let all = teach_on(sc(), &TeachParams::best(1.0));
     assert_eq!(
         all.path.meta.options,
@@ -157,7 +168,7 @@ fn the_adaptive_step_shortens_in_the_corners() {
         },
         ..p.clone()
     };
-    let r = teach_on(shipped("polyline", "none", 1), &stops_only);
+    let r = teach_on(shipped("polyline", NoisePreset::None, 1), &stops_only);
     assert_eq!(r.ended, TeachEnd::SeamLost, "{}", r.end_message);
     let [min, _, max] = r.step_stats_mm;
     // 4° of turn at a radius of 12 mm is 0.84 mm.
@@ -174,7 +185,10 @@ fn the_adaptive_step_shortens_in_the_corners() {
     assert!(short >= 10, "{short}");
     // Fixed at 4 mm the paper's chord cuts the corners by κΔ²/8 = 167 µm;
     // entering a corner, the adaptive step is caught by the miss and halved.
-    let paper = teach_on(shipped("polyline", "none", 1), &TeachParams::paper(4.0));
+    let paper = teach_on(
+        shipped("polyline", NoisePreset::None, 1),
+        &TeachParams::paper(4.0),
+    );
     let pa = paper.accuracy.expect("simulator");
     let ra = r.accuracy.expect("simulator");
     assert!(pa.max_um > 150.0, "{pa:?}");
@@ -186,7 +200,7 @@ fn the_adaptive_step_shortens_in_the_corners() {
         paper.moves
     );
     // Smoothed (with every improvement) it stays well inside the paper's.
-    let smooth = teach_on(shipped("polyline", "none", 1), &p);
+    let smooth = teach_on(shipped("polyline", NoisePreset::None, 1), &p);
     let sa = smooth.accuracy.expect("simulator");
     assert!(sa.max_um < pa.max_um / 2.0, "{sa:?}");
 }

@@ -3,7 +3,10 @@
 //! the operator's abort and STOP, an E-stop (a cell fault: an error, the
 //! journal keeps the locations), and a declined start.
 
-mod teach_support;
+mod support {
+    pub mod scenarios;
+    pub mod teach;
+}
 
 use seampilot::backend::StopSignal;
 use seampilot::backend::procedure::{
@@ -12,7 +15,9 @@ use seampilot::backend::procedure::{
 };
 use seampilot::backend::teach::{TeachEnd, TeachParams, TeachReport, journal, teach};
 use seampilot::sim::SimCell;
-use teach_support::{Rig, line, rig, shipped};
+
+use support::scenarios::NoisePreset;
+use support::teach::{Rig, line, rig, shipped};
 
 /// The robot is standing still and was told to stop.
 fn assert_stopped(sim: &SimCell) {
@@ -35,7 +40,7 @@ fn a_gap_ends_teaching_at_its_start_with_everything_before_it_kept() {
         journal: Some(dir.path().join("gap.journal.jsonl")),
         ..TeachParams::best(1.0)
     };
-    let mut rig = rig(shipped("gap", "paper", 13));
+    let mut rig = rig(shipped("gap", NoisePreset::Paper, 13));
     let (r, _) = rig.teach(&p);
     assert_eq!(r.ended, TeachEnd::SeamLost, "{}", r.end_message);
     // The gap is at 60 … 66 mm; the seam continues after it.
@@ -58,7 +63,7 @@ fn a_seam_running_out_of_reach_ends_at_the_last_reachable_location() {
         "[700.0, 100.0, -600.0, 0.0, 0.0, 0.0]",
         350.0,
         "[]",
-        "paper",
+        NoisePreset::Paper,
         5,
     );
     let mut rig = rig(sc);
@@ -91,7 +96,7 @@ fn abort_keeps_what_was_taught_and_stops_the_robot() {
         journal: Some(dir.path().join("abort.journal.jsonl")),
         ..TeachParams::best(1.0)
     };
-    let mut rig = rig(shipped("sine", "paper", 9));
+    let mut rig = rig(shipped("sine", NoisePreset::Paper, 9));
     let mut ctx = RecordingContext::new(rig.sim.stop_signal());
     ctx.abort_at_checkpoint = Some(120);
     let r = teach(&mut rig.cell, &mut ctx, &p).expect("a report");
@@ -138,7 +143,7 @@ impl<F: FnMut()> ProcedureContext for After<F> {
 
 #[test]
 fn stop_ends_teaching_with_the_locations_so_far() {
-    let mut rig = rig(shipped("helix", "paper", 7));
+    let mut rig = rig(shipped("helix", NoisePreset::Paper, 7));
     let stop: StopSignal = rig.sim.stop_signal();
     let mut ctx = After {
         inner: RecordingContext::new(stop.clone()),
@@ -159,7 +164,7 @@ fn an_emergency_stop_is_an_error_and_the_journal_keeps_the_locations() {
         journal: Some(dir.path().join("estop.journal.jsonl")),
         ..TeachParams::best(1.0)
     };
-    let mut rig = rig(shipped("sine", "paper", 10));
+    let mut rig = rig(shipped("sine", NoisePreset::Paper, 10));
     let sim = rig.sim.clone();
     let mut ctx = After {
         inner: RecordingContext::new(rig.sim.stop_signal()),
@@ -177,7 +182,7 @@ fn an_emergency_stop_is_an_error_and_the_journal_keeps_the_locations() {
 
 #[test]
 fn a_declined_start_moves_nothing() {
-    let mut rig = rig(shipped("sine", "paper", 11));
+    let mut rig = rig(shipped("sine", NoisePreset::Paper, 11));
     let moves = rig.sim.world().moves;
     let mut ctx = RecordingContext::new(rig.sim.stop_signal());
     ctx.policy = ConfirmPolicy::Decline;
@@ -188,7 +193,7 @@ fn a_declined_start_moves_nothing() {
 
 #[test]
 fn bad_parameters_are_refused_before_anything_moves() {
-    let mut rig = rig(shipped("sine", "paper", 11));
+    let mut rig = rig(shipped("sine", NoisePreset::Paper, 11));
     let moves = rig.sim.world().moves;
     let mut ctx = RecordingContext::new(rig.sim.stop_signal());
     for p in [

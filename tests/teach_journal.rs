@@ -4,7 +4,10 @@
 //! or damaged last line is skipped with a warning, a damaged line before it
 //! is an error naming the line.
 
-mod teach_support;
+mod support {
+    pub mod scenarios;
+    pub mod teach;
+}
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -12,7 +15,9 @@ use std::time::{Duration, Instant};
 use seampilot::backend::procedure::ProcedureEvent;
 use seampilot::backend::teach::journal::{self, JournalError, Record};
 use seampilot::backend::teach::{TeachEnd, TeachParams};
-use teach_support::{rig, shipped};
+
+use support::scenarios::NoisePreset;
+use support::teach::{rig, shipped};
 
 fn journalled(dir: &tempfile::TempDir, name: &str) -> TeachParams {
     TeachParams {
@@ -26,7 +31,7 @@ fn journalled(dir: &tempfile::TempDir, name: &str) -> TeachParams {
 fn every_taught_location_is_in_the_journal_as_it_was_reported() {
     let dir = tempfile::tempdir().expect("tempdir");
     let p = journalled(&dir, "t.journal.jsonl");
-    let mut rig = rig(shipped("sine", "paper", 4));
+    let mut rig = rig(shipped("sine", NoisePreset::Paper, 4));
     let (r, ctx) = rig.teach(&p);
     assert_eq!(r.ended, TeachEnd::LengthLimit);
     let rec = journal::recover(p.journal.as_deref().expect("set")).expect("readable");
@@ -60,14 +65,14 @@ fn every_taught_location_is_in_the_journal_as_it_was_reported() {
     assert!(e.to_string().contains("already exists"), "{e}");
 }
 
-fn rig_again() -> teach_support::Rig {
-    rig(shipped("sine", "paper", 4))
+fn rig_again() -> support::teach::Rig {
+    rig(shipped("sine", NoisePreset::Paper, 4))
 }
 
 /// A journal of a short teach, as text.
 fn sample_journal(dir: &tempfile::TempDir) -> (String, usize) {
     let p = journalled(dir, "s.journal.jsonl");
-    let (r, _) = rig(shipped("helix", "paper", 7)).teach(&p);
+    let (r, _) = rig(shipped("helix", NoisePreset::Paper, 7)).teach(&p);
     let text = std::fs::read_to_string(p.journal.as_deref().expect("set")).expect("written");
     (text, r.raw.len())
 }
@@ -231,7 +236,7 @@ fn a_killed_teach_is_recovered_without_losing_a_location() {
     assert_eq!(path.points.len(), stops);
     // Nothing lost, nothing changed: the same teach, uninterrupted and on
     // virtual time, stores exactly these locations first.
-    let mut sc = shipped("arc", "paper", 21);
+    let mut sc = shipped("arc", NoisePreset::Paper, 21);
     sc.seed = 21;
     let p = TeachParams {
         max_length_mm: path.points.last().expect("points").arc_mm + 10.0,

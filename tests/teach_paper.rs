@@ -4,14 +4,19 @@
 //! on the seam, the chord from loc1 to loc3 lagging the tangent by κΔ/2 and
 //! sagging κΔ²/8 between locations, both shrinking with Δ.
 
-mod teach_support;
+mod support {
+    pub mod scenarios;
+    pub mod teach;
+}
 
 use nalgebra::Vector3;
 use seampilot::backend::devices::SeamPoint;
 use seampilot::backend::procedure::{ConfirmKind, ProcedureEvent};
 use seampilot::backend::teach::{TeachEnd, TeachParams, path_accuracy, steps};
 use seampilot::geometry::Location;
-use teach_support::{helix_kappa, line, rig, shipped, sine_kappa_max};
+
+use support::scenarios::NoisePreset;
+use support::teach::{helix_kappa, line, rig, shipped, sine_kappa_max};
 
 #[test]
 fn the_seven_steps_meet_the_papers_definition() {
@@ -59,7 +64,7 @@ fn a_straight_seam_is_taught_exactly() {
         "[560.0, -60.0, -600.0, 20.0, 4.0, 0.0]",
         150.0,
         "[]",
-        "none",
+        NoisePreset::None,
         3,
     );
     let mut rig = rig(sc);
@@ -104,7 +109,7 @@ fn a_straight_seam_is_taught_exactly() {
 /// sheet met the seam (xs = zs / tan α): where loc2 leaves the surface, as
 /// on the helix, it is a little longer than Δ.
 fn paper_errors(name: &str, delta: f64) -> (f64, f64, f64, f64, f64) {
-    let mut rig = rig(shipped(name, "none", 1));
+    let mut rig = rig(shipped(name, NoisePreset::None, 1));
     let (r, _) = rig.teach(&TeachParams::paper(delta));
     assert_eq!(r.ended, TeachEnd::SeamLost, "{name}: {}", r.end_message);
     let chord = r
@@ -189,7 +194,7 @@ fn the_taught_frame_is_the_seam_frame_on_the_helix() {
     // At every stored location of the helix: xs within κΔ/2 of the true
     // tangent, zs of the inward normal, ys in the surface (checked against
     // the simulator's seam directly, not through the accuracy module).
-    let mut rig = rig(shipped("helix", "none", 1));
+    let mut rig = rig(shipped("helix", NoisePreset::None, 1));
     let (r, _) = rig.teach(&TeachParams::paper(1.0));
     let truth = rig.cell.truth.as_deref().expect("simulator");
     let bound = (helix_kappa() * 1.1 / 2.0).cos();

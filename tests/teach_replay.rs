@@ -3,7 +3,10 @@
 //! bounds follow the noise model; with the laser tool the simulator's true
 //! focus-to-seam distance is reported — the end-to-end weld accuracy.
 
-mod teach_support;
+mod support {
+    pub mod scenarios;
+    pub mod teach;
+}
 
 use seampilot::backend::ToolKind;
 use seampilot::backend::devices::{MotionKind, MoveRequest};
@@ -11,7 +14,9 @@ use seampilot::backend::procedure::{ProcedureEvent, RecordingContext};
 use seampilot::backend::teach::{ReplayCriterion, ReplayParams, ReplayReport, TeachParams, replay};
 use seampilot::files::path::PathFile;
 use seampilot::geometry::Location;
-use teach_support::{Rig, rig, rig_with, shipped};
+
+use support::scenarios::NoisePreset;
+use support::teach::{Rig, rig, rig_with, shipped};
 
 /// Put `kind`'s TCP above the path's start as an operator would, and replay.
 fn replay_on(rig: &mut Rig, path: &PathFile, kind: ToolKind) -> (ReplayReport, RecordingContext) {
@@ -45,7 +50,7 @@ fn the_bounds_follow_the_noise_model() {
 
 #[test]
 fn a_correctly_taught_path_passes_and_the_same_path_off_by_0_2_mm_fails() {
-    let mut rig = rig(shipped("sine", "paper", 5));
+    let mut rig = rig(shipped("sine", NoisePreset::Paper, 5));
     let (taught, _) = rig.teach(&TeachParams::best(1.0));
     let path = taught.path;
     let (good, ctx) = replay_on(&mut rig, &path, ToolKind::Sensor);
@@ -76,10 +81,10 @@ fn a_correctly_taught_path_passes_and_the_same_path_off_by_0_2_mm_fails() {
 
 #[test]
 fn the_laser_replay_reports_the_true_focus_on_the_seam() {
-    let (taught, _) = rig(shipped("sine", "paper", 6)).teach(&TeachParams::best(1.0));
+    let (taught, _) = rig(shipped("sine", NoisePreset::Paper, 6)).teach(&TeachParams::best(1.0));
     // Both tools calibrated (the simulator's true tools): what remains is the
     // path's error and the replay's own robot error, √2·50 µm across the seam.
-    let mut calibrated = rig(shipped("sine", "paper", 6));
+    let mut calibrated = rig(shipped("sine", NoisePreset::Paper, 6));
     calibrated.cell.tools.laser = calibrated
         .cell
         .truth
@@ -93,7 +98,7 @@ fn the_laser_replay_reports_the_true_focus_on_the_seam() {
     assert!(r.pass, "{}", r.verdict);
     // With the laser tool as assumed, the focus sits where the tool error
     // puts it: |(0.3, 0.4, −0.9)| = 1.03 mm from the seam.
-    let mut assumed = rig(shipped("sine", "paper", 6));
+    let mut assumed = rig(shipped("sine", NoisePreset::Paper, 6));
     let (r, _) = replay_on(&mut assumed, &taught.path, ToolKind::Laser);
     let f = r.focus.as_ref().expect("truth");
     let tool_error = (0.3f64.powi(2) + 0.4f64.powi(2) + 0.9f64.powi(2)).sqrt() * 1e3;
@@ -106,7 +111,7 @@ fn a_path_taught_with_the_assumed_tool_replays_consistently() {
     // The sensor tool as assumed (1.5 mm off): the path is off the true seam
     // by the tool's error, but a replay with the same tool reads ~zero —
     // verification checks consistency with the tool, calibration the tool.
-    let mut rig = rig_with(shipped("sine", "paper", 8), false);
+    let mut rig = rig_with(shipped("sine", NoisePreset::Paper, 8), false);
     let (taught, _) = rig.teach(&TeachParams::best(1.0));
     let a = taught.accuracy.expect("simulator");
     assert!(a.rms_um > 1000.0, "{a:?}");

@@ -13,6 +13,11 @@
 //! - `--from-here` over the simulated controller on a pty, with no scenario:
 //!   the operator jogs the sensor to the seam, the calibration starts there.
 
+mod support {
+    pub mod device;
+    pub mod scenarios;
+}
+
 use std::process::Command;
 
 use serde_json::Value;
@@ -23,14 +28,8 @@ use seampilot::backend::{Cell, ToolKind};
 use seampilot::cli::calibrate::operator_to;
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
-fn shipped(name: &str, noise: &str) -> Scenario {
-    let (_, text) = seampilot::sim::scenario::SHIPPED
-        .iter()
-        .find(|(f, _)| *f == name)
-        .expect("shipped");
-    let text = text.replace("preset = \"paper\"", &format!("preset = \"{noise}\""));
-    Scenario::from_str_at(&text, name, None).expect("valid")
-}
+use support::device::SimDevice;
+use support::scenarios::{NoisePreset, shipped};
 
 fn at_calibration_start(s: Scenario) -> (SimCell, Cell) {
     let sim = SimCell::new(s, TimeMode::Virtual);
@@ -54,7 +53,7 @@ fn seampilot(args: &[&str]) -> (bool, String, String) {
 
 #[test]
 fn the_awkward_cell_calibrates_with_a_fitted_tilt_that_the_report_names() {
-    let (_sim, mut cell) = at_calibration_start(shipped("awkward.toml", "none"));
+    let (_sim, mut cell) = at_calibration_start(shipped("awkward.toml", NoisePreset::None));
     let mut ctx = RecordingContext::new(cell.stop.clone());
     let p = TcpParams {
         method: TcpMethod::Paper,
@@ -188,46 +187,6 @@ angle_deg = 350.0
     );
 }
 
-/// `seampilot sim-device` as a child process (its first line names the
-/// pty), killed when dropped.
-struct SimDevice {
-    child: std::process::Child,
-    port: String,
-}
-
-impl SimDevice {
-    fn start(scenario: &str) -> Self {
-        use std::io::{BufRead, BufReader};
-        let mut child = Command::new(env!("CARGO_BIN_EXE_seampilot"))
-            .args(["sim-device", "--scenario", scenario, "--max-s", "120"])
-            .stdout(std::process::Stdio::piped())
-            .spawn()
-            .expect("sim-device starts");
-        let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
-        let mut first = String::new();
-        stdout.read_line(&mut first).expect("first line");
-        let port = first
-            .trim()
-            .strip_prefix("device: ")
-            .unwrap_or_else(|| panic!("first line: {first}"))
-            .to_owned();
-        std::thread::spawn(move || {
-            let mut sink = String::new();
-            while stdout.read_line(&mut sink).is_ok_and(|n| n > 0) {
-                sink.clear();
-            }
-        });
-        Self { child, port }
-    }
-}
-
-impl Drop for SimDevice {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
 #[test]
 fn calibrate_from_here_over_the_line_with_no_scenario() {
     let dev = SimDevice::start("paper");
@@ -286,7 +245,7 @@ fn a_focus_calibration_keeps_its_configuration_where_the_way_into_a_better_one_i
     // shoulder, and the joint-space transfer into it would take the TCP
     // above the workspace box. The guard refuses that before anything moves;
     // the calibration keeps the configuration the arm is in and finishes.
-    let mut sc = shipped("paper.toml", "none");
+    let mut sc = shipped("paper.toml", NoisePreset::None);
     sc.workpieces.clear();
     sc.start = seampilot::sim::scenario::StartPoses::default();
     sc.analyzer.as_mut().expect("an analyzer").frame =

@@ -1,25 +1,19 @@
 //! What the laser-focus tests share: scenarios with a chosen noise, laser
-//! tool and beam, and a cell started as an operator starts it.
-#![allow(dead_code)]
+//! tool and beam, and a cell started as an operator starts it. Needs
+//! `support::scenarios`.
+#![allow(dead_code)] // each test crate uses a part
 
 use seampilot::backend::{Cell, ToolKind};
 use seampilot::cli::calibrate::operator_to;
-use seampilot::sim::{Scenario, SimCell, TimeMode};
+use seampilot::geometry::Location;
+use seampilot::sim::{NoisePreset, Scenario, SimCell, TimeMode};
 
 /// The paper scenario with another noise preset and laser tool (`truth`),
 /// the assumed one left at [0, 60, 300, 0, 0, 0].
-pub fn paper(noise: &str, truth: [f64; 6]) -> Scenario {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", &format!("preset = \"{noise}\""))
-        .replace(
-            "true    = [0.3, 60.4, 299.1, 0.0, 0.0, 0.0]",
-            &format!(
-                "true    = [{}, {}, {}, {}, {}, {}]",
-                truth[0], truth[1], truth[2], truth[3], truth[4], truth[5]
-            ),
-        );
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
+pub fn paper(noise: NoisePreset, truth: [f64; 6]) -> Scenario {
+    let mut s = super::scenarios::paper(noise);
+    s.laser_tool.truth = Location::from_array(truth);
+    s
 }
 
 /// The shipped laser tool error.

@@ -1,22 +1,25 @@
 //! What the sensor-TCP tests share: scenarios with a chosen noise, tool
 //! error and plate placement, and a cell started as an operator starts it.
-#![allow(dead_code)]
+//! Needs `support::scenarios`.
+#![allow(dead_code)] // each test crate uses a part
 
 use seampilot::backend::{Cell, ToolKind};
 use seampilot::cli::calibrate::operator_to;
-use seampilot::sim::{Scenario, SimCell, TimeMode};
+use seampilot::sim::{NoisePreset, Scenario, SimCell, TimeMode};
 
 /// The shipped paper scenario with another noise preset.
-pub fn paper(noise: &str) -> Scenario {
-    let text = seampilot::sim::scenario::SHIPPED[0]
-        .1
-        .replace("preset = \"paper\"", &format!("preset = \"{noise}\""));
-    Scenario::from_str_at(&text, "paper.toml", None).expect("valid")
+pub fn paper(noise: NoisePreset) -> Scenario {
+    super::scenarios::paper(noise)
 }
 
 /// A cell with the calibration plates at `plates` (trans values) and the
 /// sensor tool `assumed` / `truth`, noise `noise`.
-pub fn custom(noise: &str, assumed: [f64; 6], truth: [f64; 6], plates: [f64; 6]) -> Scenario {
+pub fn custom(
+    noise: NoisePreset,
+    assumed: [f64; 6],
+    truth: [f64; 6],
+    plates: [f64; 6],
+) -> Scenario {
     let f = |a: [f64; 6]| {
         format!(
             "[{}, {}, {}, {}, {}, {}]",
@@ -27,8 +30,6 @@ pub fn custom(noise: &str, assumed: [f64; 6], truth: [f64; 6], plates: [f64; 6])
         r#"
 name = "tcp-test"
 seed = 7
-[noise]
-preset = "{noise}"
 [sensor_tool]
 assumed = {}
 true = {}
@@ -40,7 +41,9 @@ frame = {}
         f(truth),
         f(plates)
     );
-    Scenario::from_str_at(&text, "tcp-test.toml", None).expect("valid inline scenario")
+    Scenario::from_str_at(&text, "tcp-test.toml", None)
+        .expect("valid inline scenario")
+        .with_noise_preset(noise)
 }
 
 /// The simulator and its cell, the assumed sensor TCP moved (as an operator

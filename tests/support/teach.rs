@@ -1,5 +1,5 @@
-//! What the teach tests share: scenarios from `assets/scenarios` with a
-//! chosen noise preset and seed, and a simulated cell put at the teach start
+//! What the teach tests share: the shipped scenarios with a chosen noise
+//! preset and seed (needs `support::scenarios`), and a simulated cell put at the teach start
 //! as an operator would, with the sensor tool calibrated (the simulator's
 //! true tool) unless a test wants the assumed one.
 
@@ -10,25 +10,7 @@ use seampilot::backend::ToolKind;
 use seampilot::backend::devices::{MotionKind, MoveRequest};
 use seampilot::backend::procedure::RecordingContext;
 use seampilot::backend::teach::{TeachParams, TeachReport, teach};
-use seampilot::sim::{Scenario, SimCell, TimeMode};
-
-/// The text of a scenario in `assets/scenarios`.
-pub fn asset(name: &str) -> String {
-    let path = format!(
-        "{}/assets/scenarios/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// Scenario text with its noise preset replaced.
-pub fn with_noise(text: &str, preset: &str) -> String {
-    assert!(
-        text.contains("preset = \"paper\""),
-        "the scenario names its preset"
-    );
-    text.replacen("preset = \"paper\"", &format!("preset = \"{preset}\""), 1)
-}
+use seampilot::sim::{NoisePreset, Scenario, SimCell, TimeMode};
 
 /// A scenario from text, with a seed.
 pub fn scenario(text: &str, seed: u64) -> Scenario {
@@ -37,18 +19,18 @@ pub fn scenario(text: &str, seed: u64) -> Scenario {
     sc
 }
 
-/// An asset scenario with a noise preset and a seed.
-pub fn shipped(name: &str, preset: &str, seed: u64) -> Scenario {
-    scenario(&with_noise(&asset(name), preset), seed)
+/// A shipped scenario with a noise preset and a seed.
+pub fn shipped(name: &str, preset: NoisePreset, seed: u64) -> Scenario {
+    let mut sc = super::scenarios::shipped(name, preset);
+    sc.seed = seed;
+    sc
 }
 
 /// A scenario with one straight seam on a plate at `frame` (trans values),
 /// `length` mm long, with optional gaps `[[from, to], …]`.
-pub fn line(frame: &str, length: f64, gaps: &str, preset: &str, seed: u64) -> Scenario {
+pub fn line(frame: &str, length: f64, gaps: &str, preset: NoisePreset, seed: u64) -> Scenario {
     let text = format!(
         r#"seed = {seed}
-[noise]
-preset = "{preset}"
 [sensor_tool]
 assumed = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0]
 true    = [0.8, -0.5, 251.2, 0.0, 0.0, 0.0]
@@ -60,7 +42,7 @@ length = {length}
 gaps = {gaps}
 "#
     );
-    scenario(&text, seed)
+    scenario(&text, seed).with_noise_preset(preset)
 }
 
 /// A simulated cell and its handle.
