@@ -115,6 +115,7 @@ impl Scenario {
 }
 
 #[cfg(test)]
+#[allow(clippy::float_cmp)] // exact: the numbers are copied, never computed
 mod tests {
     use super::*;
     use crate::sim::scenario::SHIPPED;
