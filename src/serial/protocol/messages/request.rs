@@ -1,0 +1,251 @@
+//! The PC's requests to the controller: what each verb carries, and its
+//! line body both ways.
+
+use std::fmt::Write as _;
+
+use super::super::fields::{
+    JOINTS, POSE, field, kind_letter, no_more, num_field, parse_kind, push_six, seq_of, six,
+};
+use super::super::{ProtocolError, num};
+use crate::backend::devices::MotionKind;
+
+/// A request from the PC to the controller (the body after the sequence number).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Request {
+    /// `HELLO version`: handshake; the reply gives the controller's version and name.
+    Hello {
+        /// The PC's protocol version.
+        version: u32,
+    },
+    /// `INFO`: sensor and laser properties, watchdog time.
+    Info,
+    /// `HB`: heartbeat; the reply carries the status.
+    Heartbeat,
+    /// `STATUS`: the status flags.
+    Status,
+    /// `WHERE`: TCP, joints, tool and status.
+    Where,
+    /// `TOOL x y z yaw pitch roll`: set the active tool (refused during motion).
+    Tool {
+        /// `trans(..)` of the tool on the flange (mm, deg).
+        tool: [f64; 6],
+    },
+    /// `CHECK L|J x y z yaw pitch roll [q1 … q6]`: would this motion be
+    /// accepted? Nothing moves.
+    Check {
+        /// Line or joint motion.
+        kind: MotionKind,
+        /// The TCP target (mm, deg).
+        target: [f64; 6],
+        /// A joint move's precision point (deg), if the PC chose the configuration.
+        joints: Option<[f64; 6]>,
+    },
+    /// `MOVE L|J x y z yaw pitch roll speed [q1 … q6]`: start a motion.
+    /// Never retried. With joints (joint moves only) the controller moves to
+    /// that precision point, in that configuration.
+    Move {
+        /// Line or joint motion.
+        kind: MotionKind,
+        /// The TCP target (mm, deg).
+        target: [f64; 6],
+        /// TCP speed (mm/s).
+        speed_mm_s: f64,
+        /// A joint move's precision point (deg), if the PC chose the configuration.
+        joints: Option<[f64; 6]>,
+    },
+    /// `LAST`: the last motion command the controller received, and its state.
+    Last,
+    /// `STOP`: stop any motion now.
+    Stop,
+    /// `STREAM rate`: sensor samples at `rate` Hz (0 = off).
+    Stream {
+        /// Samples per second.
+        rate_hz: f64,
+    },
+    /// `ARM`: arm the laser source.
+    Arm,
+    /// `FIRE power duration`: one timed pulse. Never retried.
+    Fire {
+        /// Power (W).
+        power_w: f64,
+        /// Pulse length (s).
+        duration_s: f64,
+    },
+    /// `OFF`: laser off and disarmed.
+    LaserOff,
+    /// `LASER`: the laser's state.
+    LaserState,
+}
+
+impl Request {
+    /// The request's verb on the wire.
+    #[must_use]
+    pub fn verb(&self) -> &'static str {
+        match self {
+            Self::Hello { .. } => "HELLO",
+            Self::Info => "INFO",
+            Self::Heartbeat => "HB",
+            Self::Status => "STATUS",
+            Self::Where => "WHERE",
+            Self::Tool { .. } => "TOOL",
+            Self::Check { .. } => "CHECK",
+            Self::Move { .. } => "MOVE",
+            Self::Last => "LAST",
+            Self::Stop => "STOP",
+            Self::Stream { .. } => "STREAM",
+            Self::Arm => "ARM",
+            Self::Fire { .. } => "FIRE",
+            Self::LaserOff => "OFF",
+            Self::LaserState => "LASER",
+        }
+    }
+
+    /// May the PC send it again after a timeout? Everything but the commands
+    /// that start something (a motion, a laser pulse).
+    #[must_use]
+    pub fn is_idempotent(&self) -> bool {
+        !matches!(self, Self::Move { .. } | Self::Fire { .. })
+    }
+
+    /// The line body `SEQ VERB ARGS`.
+    ///
+    /// # Errors
+    /// A non-finite number.
+    pub fn encode(&self, seq: u16) -> Result<String, ProtocolError> {
+        let mut s = format!("{seq} {}", self.verb());
+        match self {
+            Self::Hello { version } => {
+                let _ = write!(s, " {version}");
+            }
+            Self::Tool { tool } => push_six(&mut s, "tool", tool)?,
+            Self::Check {
+                kind,
+                target,
+                joints,
+            } => {
+                s.push(' ');
+                s.push_str(kind_letter(*kind));
+                push_six(&mut s, "target", target)?;
+                if let Some(q) = joints {
+                    push_six(&mut s, "joints", q)?;
+                }
+            }
+            Self::Move {
+                kind,
+                target,
+                speed_mm_s,
+                joints,
+            } => {
+                s.push(' ');
+                s.push_str(kind_letter(*kind));
+                push_six(&mut s, "target", target)?;
+                s.push(' ');
+                s.push_str(&num("speed", *speed_mm_s)?);
+                if let Some(q) = joints {
+                    push_six(&mut s, "joints", q)?;
+                }
+            }
+            Self::Stream { rate_hz } => {
+                s.push(' ');
+                s.push_str(&num("rate", *rate_hz)?);
+            }
+            Self::Fire {
+                power_w,
+                duration_s,
+            } => {
+                s.push(' ');
+                s.push_str(&num("power", *power_w)?);
+                s.push(' ');
+                s.push_str(&num("duration", *duration_s)?);
+            }
+            Self::Info
+            | Self::Heartbeat
+            | Self::Status
+            | Self::Where
+            | Self::Last
+            | Self::Stop
+            | Self::Arm
+            | Self::LaserOff
+            | Self::LaserState => {}
+        }
+        Ok(s)
+    }
+
+    /// Parse a request body `SEQ VERB ARGS` (the controller's side).
+    /// A line whose sequence number is readable but whose verb or arguments
+    /// are not gives `Err((Some(seq), error))`, so the controller can answer
+    /// `ERR` to it.
+    ///
+    /// # Errors
+    /// The problem, with the sequence number when it was readable.
+    pub fn decode(body: &str) -> Result<(u16, Self), (Option<u16>, ProtocolError)> {
+        let mut rest = body;
+        let seq_text = field(&mut rest, "seq", body).map_err(|e| (None, e))?;
+        let seq = seq_of(seq_text).map_err(|e| (None, e))?;
+        Self::decode_args(&mut rest, body)
+            .map(|r| (seq, r))
+            .map_err(|e| (Some(seq), e))
+    }
+
+    fn decode_args(rest: &mut &str, line: &str) -> Result<Self, ProtocolError> {
+        let verb = field(rest, "verb", line)?;
+        let req = match verb {
+            "HELLO" => {
+                let v = field(rest, "version", line)?;
+                Self::Hello {
+                    version: v.parse().map_err(|_| ProtocolError::BadField {
+                        field: "version",
+                        text: v.to_owned(),
+                    })?,
+                }
+            }
+            "INFO" => Self::Info,
+            "HB" => Self::Heartbeat,
+            "STATUS" => Self::Status,
+            "WHERE" => Self::Where,
+            "TOOL" => Self::Tool {
+                tool: six(rest, POSE, line)?,
+            },
+            "CHECK" => Self::Check {
+                kind: parse_kind(field(rest, "kind", line)?)?,
+                target: six(rest, POSE, line)?,
+                joints: optional_joints(rest, line)?,
+            },
+            "MOVE" => Self::Move {
+                kind: parse_kind(field(rest, "kind", line)?)?,
+                target: six(rest, POSE, line)?,
+                speed_mm_s: num_field(rest, "speed", line)?,
+                joints: optional_joints(rest, line)?,
+            },
+            "LAST" => Self::Last,
+            "STOP" => Self::Stop,
+            "STREAM" => Self::Stream {
+                rate_hz: num_field(rest, "rate", line)?,
+            },
+            "ARM" => Self::Arm,
+            "FIRE" => Self::Fire {
+                power_w: num_field(rest, "power", line)?,
+                duration_s: num_field(rest, "duration", line)?,
+            },
+            "OFF" => Self::LaserOff,
+            "LASER" => Self::LaserState,
+            v => {
+                return Err(ProtocolError::Unknown {
+                    kind: "verb",
+                    text: v.to_owned(),
+                });
+            }
+        };
+        no_more(rest)?;
+        Ok(req)
+    }
+}
+
+/// The optional precision point at the end of `CHECK` and `MOVE`: six joint
+/// angles, or nothing.
+fn optional_joints(rest: &mut &str, line: &str) -> Result<Option<[f64; 6]>, ProtocolError> {
+    if rest.trim().is_empty() {
+        return Ok(None);
+    }
+    six(rest, JOINTS, line).map(Some)
+}
