@@ -9,6 +9,18 @@
 //! refused with `--port`. The Monte Carlo arm calls the procedure directly on
 //! fresh simulated cells with a [`RecordingContext`].
 
+//!
+//! This module holds the options shared by `teach` and `replay` and runs
+//! `teach` (and `--compare`); `replay`, `recover` and `monte_carlo` run the
+//! other three.
+
+mod monte_carlo;
+mod recover;
+mod replay;
+
+pub use monte_carlo::monte_carlo_teach;
+pub use recover::{RecoverArgs, run_recover};
+pub use replay::{ReplayArgs, run_replay};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
@@ -16,17 +28,13 @@ use clap::{Args, ValueEnum};
 use serde_json::{Value, json};
 
 use super::common::{Answer, CellArgs, OpenedCell, Session, load_scenario};
-use super::monte_carlo::McArgs;
 use crate::backend::Cell;
 use crate::backend::cell::ToolKind;
 use crate::backend::procedure::RecordingContext;
 use crate::backend::teach::{
-    PathAccuracy, ReplayParams, ReplayReport, TeachEnd, TeachMethod, TeachOptions, TeachParams,
-    TeachReport, build_path, journal, teach,
+    PathAccuracy, TeachEnd, TeachMethod, TeachOptions, TeachParams, TeachReport, teach,
 };
-use crate::files::input::{MAX_INPUT_BYTES, check_input_file, read_text_limited};
-use crate::files::output::OutputTarget;
-use crate::files::path::PathFile;
+use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::tool::ToolFile;
 use crate::geometry::Location;
 use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
@@ -127,7 +135,7 @@ impl ToolOverrides {
     }
 }
 
-fn tool_from(arg: &str, cell: &Cell, kind: ToolKind) -> anyhow::Result<Location> {
+pub(super) fn tool_from(arg: &str, cell: &Cell, kind: ToolKind) -> anyhow::Result<Location> {
     let flag = match kind {
         ToolKind::Sensor => "--sensor-tool",
         ToolKind::Laser => "--laser-tool",
@@ -260,7 +268,7 @@ impl TeachArgs {
 
 /// Open the cell: the simulator on virtual time, on real time with
 /// `--real-time` (simulator only), or the serial cell with `--port`.
-fn open(cell: &CellArgs, real_time: Option<f64>) -> anyhow::Result<OpenedCell> {
+pub(super) fn open(cell: &CellArgs, real_time: Option<f64>) -> anyhow::Result<OpenedCell> {
     let Some(speed) = real_time else {
         return cell.open();
     };
@@ -288,7 +296,11 @@ fn open(cell: &CellArgs, real_time: Option<f64>) -> anyhow::Result<OpenedCell> {
 
 /// Hand the opened cell to the backend thread (as the GUI does) and set the
 /// tool overrides there with `SetTool`.
-fn session(opened: OpenedCell, tools: &ToolOverrides, verbose: bool) -> anyhow::Result<Session> {
+pub(super) fn session(
+    opened: OpenedCell,
+    tools: &ToolOverrides,
+    verbose: bool,
+) -> anyhow::Result<Session> {
     let set = tools.resolve(&opened)?;
     let mut session = Session::start(opened, Answer::Yes, verbose)?;
     session.command(
@@ -329,7 +341,7 @@ fn position(cell: &mut Cell, kind: ToolKind, target: &Location) -> anyhow::Resul
 
 /// Put the sensor at the teach start and teach, directly on the cell (the
 /// Monte Carlo runs: thousands of teaches need no backend thread each).
-fn teach_once(opened: &mut OpenedCell, p: &TeachParams) -> anyhow::Result<TeachReport> {
+pub(super) fn teach_once(opened: &mut OpenedCell, p: &TeachParams) -> anyhow::Result<TeachReport> {
     let cell = &mut opened.cell;
     if let Some(start) = cell.layout.teach_start {
         position(cell, ToolKind::Sensor, &start)?;
@@ -555,384 +567,6 @@ fn run_compare(args: &TeachArgs) -> anyhow::Result<()> {
                 TeachEnd::Unreachable => "unreachable",
                 TeachEnd::JournalFailed => "journal failed",
             }
-        )?;
-    }
-    Ok(())
-}
-
-/// Arguments of `seampilot replay`.
-#[derive(Debug, Args)]
-pub struct ReplayArgs {
-    /// The cell.
-    #[command(flatten)]
-    pub cell: CellArgs,
-    /// Tool overrides.
-    #[command(flatten)]
-    pub tools: ToolOverrides,
-    /// The taught path (`*.path.json`).
-    #[arg(long)]
-    pub path: PathBuf,
-    /// Which tool's TCP goes to the locations.
-    #[arg(long, value_enum, default_value = "sensor")]
-    pub tool: ToolArg,
-    /// Readings averaged at each location.
-    #[arg(long, default_value_t = 1)]
-    pub samples: usize,
-    /// Move every location by `DX,DY,DZ` in its own frame first (mm): a
-    /// deliberately wrong path, to see the verification fail.
-    #[arg(long, value_name = "DX,DY,DZ", allow_hyphen_values = true)]
-    pub offset_mm: Option<String>,
-    /// Print `{"readings":[..],"max_abs_ys_um","max_abs_zs_um","pass",..}`.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// Run `seampilot replay`.
-pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
-    let mut path = PathFile::load(&args.path)?;
-    if let Some(o) = &args.offset_mm {
-        let v: Vec<f64> = o
-            .split(',')
-            .map(|x| x.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| anyhow!("--offset-mm {o}: {e} (expected DX,DY,DZ in mm)"))?;
-        let [dx, dy, dz] = v[..] else {
-            bail!("--offset-mm {o}: expected three numbers DX,DY,DZ (mm)");
-        };
-        path = path.offset(dx, dy, dz);
-    }
-    args.tools.check(&args.cell)?;
-    let session = session(open(&args.cell, None)?, &args.tools, !args.json)?;
-    let kind: ToolKind = args.tool.into();
-    let taught_with = path.tool_location();
-    if kind == ToolKind::Sensor && !taught_with.approx_eq(&session.tools.sensor, 1e-6, 1e-9) {
-        eprintln!(
-            "seampilot: warning: the path was taught with sensor tool {taught_with}, the cell's is {}",
-            session.tools.sensor
-        );
-    }
-    let mut p = ReplayParams::for_path(&path, kind);
-    p.samples = args.samples;
-    let first = *p
-        .locations
-        .first()
-        .ok_or_else(|| anyhow!("the path has no locations: {}", args.path.display()))?;
-    let planned = p.locations.len();
-    session.operator_to(
-        kind,
-        Some(first * Location::translation(0.0, 0.0, -p.approach_mm)),
-        "approach of the path's first location",
-    )?;
-    let (result, _) = session.run(ProcedureRequest::Replay(Box::new(p)))?;
-    drop(session);
-    let r = match result {
-        Ok(ProcedureOutcome::Replay(r)) => r,
-        Ok(_) => bail!("the backend returned another procedure's result"),
-        Err(e) => return Err(e.into()),
-    };
-    if args.json {
-        outln!("{}", replay_json(&r))?;
-    } else {
-        outln!(
-            "replay of {} with the {} tool: {} of {} locations, {} moves, {:.1} s",
-            args.path.display(),
-            match kind {
-                ToolKind::Sensor => "sensor",
-                ToolKind::Laser => "laser",
-            },
-            r.visited,
-            planned,
-            r.moves,
-            r.robot_time_s
-        )?;
-        if let Some(f) = &r.focus {
-            outln!(
-                "true focus to seam: RMS {:.1} µm, max {:.1} µm (lateral {:.1}, height {:.1} µm RMS)",
-                f.rms_um,
-                f.max_um,
-                f.lateral_rms_um,
-                f.height_rms_um
-            )?;
-        }
-        outln!("{}", r.verdict)?;
-    }
-    replay_exit(&r)
-}
-
-/// A failing verdict fails the process, with a code per outcome
-/// (`cli::exit`): incomplete, seam lost, or out of bounds.
-fn replay_exit(r: &ReplayReport) -> anyhow::Result<()> {
-    use super::exit;
-    let code = if !r.completed {
-        exit::REPLAY_INCOMPLETE
-    } else if r.readings.iter().any(|x| !x.valid) {
-        exit::REPLAY_SEAM_LOST
-    } else if !r.pass {
-        exit::REPLAY_FAIL
-    } else {
-        return Ok(());
-    };
-    Err(super::ReplayFailed {
-        code,
-        verdict: r.verdict.clone(),
-    }
-    .into())
-}
-
-fn replay_json(r: &ReplayReport) -> Value {
-    let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
-    if let Some(f) = v.get_mut("focus").and_then(Value::as_object_mut) {
-        f.remove("per_location");
-        if let Some(per) = &r.focus {
-            f.insert(
-                "distance_um".into(),
-                json!(
-                    per.per_location
-                        .iter()
-                        .map(|e| e.distance_um)
-                        .collect::<Vec<_>>()
-                ),
-            );
-        }
-    }
-    v
-}
-
-/// Arguments of `seampilot recover`.
-#[derive(Debug, Args)]
-pub struct RecoverArgs {
-    /// The journal of a teach (`*.journal.jsonl`).
-    #[arg(long)]
-    pub journal: PathBuf,
-    /// Save the recovered path here.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Replace the --out file if it exists.
-    #[arg(long)]
-    pub force: bool,
-    /// The locations as taught, without the smoothing the teach would have done.
-    #[arg(long)]
-    pub raw: bool,
-    /// Print `{"locations":[..],"stops","ended","warnings":[..]}`.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// The largest journal `recover` reads (bytes): 256 MiB, a million locations.
-const MAX_JOURNAL_BYTES: u64 = 256 << 20;
-
-/// Run `seampilot recover`.
-pub fn run_recover(args: &RecoverArgs) -> anyhow::Result<()> {
-    let target = args
-        .out
-        .as_deref()
-        .map(|o| OutputTarget::new(o, args.force).input("journal", &args.journal));
-    if let Some(t) = &target {
-        t.check()?;
-    }
-    // A journal grows with the seam, a few hundred bytes per location; a
-    // device node or a FIFO is no journal.
-    check_input_file(&args.journal, MAX_JOURNAL_BYTES)
-        .map_err(|e| anyhow!("cannot read the journal: {e}: {}", args.journal.display()))?;
-    let rec = journal::recover(&args.journal)?;
-    for w in &rec.warnings {
-        eprintln!("seampilot: warning: {w}");
-    }
-    let mut p = rec.header.params.clone();
-    if args.raw {
-        p.options.smooth = false;
-    }
-    let tool = Location::from_array(rec.header.tool.trans);
-    let ended = rec.end.as_ref().map(|e| e.reason);
-    let mut path = build_path(
-        &rec.points,
-        &p,
-        &rec.header.cell,
-        &rec.header.date,
-        &tool,
-        ended,
-    );
-    path.meta.note = if rec.end.is_some() {
-        p.note.clone()
-    } else {
-        format!(
-            "recovered from {} (teaching did not end normally){}",
-            args.journal.display(),
-            if p.note.is_empty() {
-                String::new()
-            } else {
-                format!("; {}", p.note)
-            }
-        )
-    };
-    if let Some(t) = &target {
-        t.check()?;
-        path.save(t.path())?;
-    }
-    if args.json {
-        outln!(
-            "{}",
-            json!({
-                "journal": args.journal,
-                "stops": rec.points.len(),
-                "locations": path.points.iter().map(|q| q.location).collect::<Vec<_>>(),
-                "ended": ended,
-                "complete": rec.end.is_some(),
-                "warnings": rec.warnings,
-                "out": args.out,
-            })
-        )?;
-    } else {
-        outln!(
-            "{}: {} locations taught{}; {} in the path{}",
-            args.journal.display(),
-            rec.points.len(),
-            match &rec.end {
-                Some(e) => format!(", ended: {}", e.reason.describe()),
-                None => ", teaching did not end normally".to_owned(),
-            },
-            path.points.len(),
-            args.out
-                .as_ref()
-                .map(|o| format!(", saved: {}", o.display()))
-                .unwrap_or_default()
-        )?;
-    }
-    Ok(())
-}
-
-/// One Monte Carlo run's numbers.
-struct McRun {
-    errors_um: Vec<f64>,
-    rms_um: f64,
-    max_um: f64,
-    moves: usize,
-    stops: usize,
-    robot_time_s: f64,
-    length_mm: f64,
-    ended: TeachEnd,
-}
-
-/// `monte-carlo --procedure teach`: seeded teaches with the simulator's true
-/// sensor tool (the teaching error alone, not the tool's), error of the
-/// final path against the true seam.
-pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
-    let method: TeachMethod = args.method.parse().map_err(|e: String| anyhow!(e))?;
-    let step = args.step_mm.unwrap_or(1.0);
-    let p = TeachParams {
-        method,
-        ..TeachParams::best(step)
-    };
-    p.validate()?;
-    if args.runs == 0 {
-        bail!("--runs must be at least 1");
-    }
-    let scenario = load_scenario(&args.scenario)?;
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from))
-        .clamp(1, args.runs);
-    let one = |i: usize| -> anyhow::Result<McRun> {
-        let mut sc = scenario.clone();
-        sc.seed = args.seed + i as u64;
-        let sim = SimCell::new(sc, TimeMode::Virtual);
-        let mut opened = OpenedCell {
-            cell: sim.cell(),
-            sim: Some(sim),
-        };
-        opened.cell.tools.sensor = tool_from("true", &opened.cell, ToolKind::Sensor)?;
-        let r = teach_once(&mut opened, &p).with_context(|| format!("run {i}"))?;
-        let a = r
-            .accuracy
-            .ok_or_else(|| anyhow!("run {i}: no truth to judge against"))?;
-        Ok(McRun {
-            rms_um: a.rms_um,
-            max_um: a.max_um,
-            errors_um: a.per_point_um,
-            moves: r.moves,
-            stops: r.raw.len(),
-            robot_time_s: r.robot_time_s,
-            length_mm: r.length_mm,
-            ended: r.ended,
-        })
-    };
-    let results: Vec<anyhow::Result<McRun>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let one = &one;
-                scope.spawn(move || {
-                    (t..args.runs)
-                        .step_by(threads)
-                        .map(|i| (i, one(i)))
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        let mut all: Vec<(usize, anyhow::Result<McRun>)> = handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_default())
-            .collect();
-        all.sort_by_key(|(i, _)| *i);
-        all.into_iter().map(|(_, r)| r).collect()
-    });
-    let runs: Vec<McRun> = results.into_iter().collect::<anyhow::Result<_>>()?;
-    if runs.len() != args.runs {
-        bail!(
-            "{} of {} runs did not finish",
-            args.runs - runs.len(),
-            args.runs
-        );
-    }
-    let n = runs.len() as f64;
-    let all: Vec<f64> = runs
-        .iter()
-        .flat_map(|r| r.errors_um.iter().copied())
-        .collect();
-    let rms_um = (all.iter().map(|e| e * e).sum::<f64>() / all.len().max(1) as f64).sqrt();
-    let max_um = runs.iter().map(|r| r.max_um).fold(0.0, f64::max);
-    let mut maxes: Vec<f64> = runs.iter().map(|r| r.max_um).collect();
-    maxes.sort_by(f64::total_cmp);
-    let p95 = maxes[((maxes.len() as f64 * 0.95).ceil() as usize).clamp(1, maxes.len()) - 1];
-    let mean = |f: &dyn Fn(&McRun) -> f64| runs.iter().map(f).sum::<f64>() / n;
-    let mut ended = serde_json::Map::new();
-    for r in &runs {
-        let k = serde_json::to_value(r.ended)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_owned))
-            .unwrap_or_default();
-        let c = ended.get(&k).and_then(Value::as_u64).unwrap_or(0);
-        ended.insert(k, json!(c + 1));
-    }
-    let v = json!({
-        "procedure": "teach",
-        "scenario": args.scenario,
-        "method": method.name(),
-        "options": if method == TeachMethod::Best { p.options.labels() } else { Vec::new() },
-        "step_mm": step,
-        "sensor_tool": "true",
-        "runs": runs.len(),
-        "rms_um": rms_um,
-        "max_um": max_um,
-        "p95_max_um": p95,
-        "mean_run_rms_um": mean(&|r| r.rms_um),
-        "mean_run_max_um": mean(&|r| r.max_um),
-        "moves": mean(&|r| r.moves as f64),
-        "stops": mean(&|r| r.stops as f64),
-        "robot_time_s": mean(&|r| r.robot_time_s),
-        "length_mm": mean(&|r| r.length_mm),
-        "ended": ended,
-    });
-    if args.json {
-        outln!("{v}")?;
-    } else {
-        outln!(
-            "{} runs of teach ({} method, Δ = {step} mm) on {}: error RMS {rms_um:.1} µm, max {max_um:.1} µm (95 % of runs below {p95:.1} µm); {:.1} moves, {:.1} s robot time, {:.1} mm per run",
-            runs.len(),
-            method.name(),
-            args.scenario,
-            mean(&|r| r.moves as f64),
-            mean(&|r| r.robot_time_s),
-            mean(&|r| r.length_mm)
         )?;
     }
     Ok(())
