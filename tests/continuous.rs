@@ -11,15 +11,14 @@ use seampilot::backend::timing::PoseTrack;
 use seampilot::backend::timing_cal::{TimingParams, calibrate_timing};
 use seampilot::geometry::Location;
 use seampilot::model::timing::SensorClock;
-use seampilot::sim::scenario::{Noise, NoisePreset};
+use seampilot::sim::scenario::NoisePreset;
 use seampilot::sim::timing::Timing;
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
 /// The paper's cell, the controller told the true sensor tool (so the only
 /// error left in a paired seam point is the timing's), with `noise`.
 fn cell_over_the_seam(noise: NoisePreset) -> (SimCell, seampilot::backend::Cell, Location) {
-    let mut sc = Scenario::paper().expect("shipped");
-    sc.noise = Noise::preset(noise);
+    let mut sc = Scenario::paper().expect("shipped").with_noise_preset(noise);
     sc.sensor_tool.assumed = sc.sensor_tool.truth;
     let sim = SimCell::new(sc, TimeMode::Virtual);
     sim.world().timing = Timing::default();

@@ -157,7 +157,7 @@ fn samples(run: &Run, clock: &SensorClock, across: &Vector3<f64>) -> Vec<Crossin
     run.readings
         .iter()
         .filter_map(|r| {
-            let point = r.point.filter(|p| p.is_finite())?;
+            let point = r.point.filter(crate::model::SeamPoint::is_finite)?;
             let t_s = clock.controller_time_s(r.stamp_s?);
             let pose = run.track.pose_at(t_s).ok()?;
             let v = run.track.velocity_at(t_s).ok()?;
