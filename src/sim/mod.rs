@@ -117,7 +117,7 @@ impl SimWorld {
             stops: 0,
             motion_time_s: 0.0,
             seam_hint: vec![None; scenario.workpieces.len()],
-            timing: timing::Timing::default(),
+            timing: scenario.timing,
             timing_rng: stream(scenario.seed, 0x04),
             path: None,
             scenario,

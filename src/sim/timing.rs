@@ -14,6 +14,64 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::timing::SensorClock;
 
+/// Where a scenario's `[timing]` starts from before its keys.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimingPreset {
+    /// A 1990s V+ controller and a triangulation sensor on their own clocks
+    /// (the module's words).
+    #[default]
+    Realistic,
+    /// The ideal cell ([`Timing::none`]).
+    None,
+}
+
+/// A scenario's `[timing]` table as written: a preset, then any key.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TimingSpec {
+    /// Where the values start from.
+    pub preset: TimingPreset,
+    /// See [`Timing::sensor_offset_ms`].
+    pub sensor_offset_ms: Option<f64>,
+    /// See [`Timing::sensor_latency_ms`].
+    pub sensor_latency_ms: Option<f64>,
+    /// See [`Timing::exposure_ms`].
+    pub exposure_ms: Option<f64>,
+    /// See [`Timing::position_period_ms`].
+    pub position_period_ms: Option<f64>,
+    /// See [`Timing::position_latency_ms`].
+    pub position_latency_ms: Option<f64>,
+    /// See [`Timing::position_jitter_ms`].
+    pub position_jitter_ms: Option<f64>,
+    /// See [`Timing::drift_ppm`].
+    pub drift_ppm: Option<f64>,
+}
+
+impl TimingSpec {
+    /// The timing it describes, checked.
+    ///
+    /// # Errors
+    /// A value out of its range, by its key.
+    pub fn resolve(&self) -> Result<Timing, TimingError> {
+        let base = match self.preset {
+            TimingPreset::Realistic => Timing::default(),
+            TimingPreset::None => Timing::none(),
+        };
+        let t = Timing {
+            sensor_offset_ms: self.sensor_offset_ms.unwrap_or(base.sensor_offset_ms),
+            sensor_latency_ms: self.sensor_latency_ms.unwrap_or(base.sensor_latency_ms),
+            exposure_ms: self.exposure_ms.unwrap_or(base.exposure_ms),
+            position_period_ms: self.position_period_ms.unwrap_or(base.position_period_ms),
+            position_latency_ms: self.position_latency_ms.unwrap_or(base.position_latency_ms),
+            position_jitter_ms: self.position_jitter_ms.unwrap_or(base.position_jitter_ms),
+            drift_ppm: self.drift_ppm.unwrap_or(base.drift_ppm),
+        };
+        t.validate()?;
+        Ok(t)
+    }
+}
+
 /// The timing of a simulated cell.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -147,5 +205,39 @@ mod tests {
         assert!((t.position_period_ms - 16.0).abs() < 1e-12);
         let e = toml::from_str::<Timing>("sensor_ofset_ms = 2.5").expect_err("typo");
         assert!(e.to_string().contains("sensor_ofset_ms"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod scenario_tests {
+    use super::*;
+    use crate::sim::Scenario;
+    use crate::sim::scenario::ScenarioError;
+
+    fn paper_with(timing: &str) -> Result<Scenario, ScenarioError> {
+        let text = include_str!("../../assets/scenarios/paper.toml");
+        Scenario::from_str_at(
+            &format!("{text}\n[timing]\n{timing}\n"),
+            "paper+timing.toml",
+            None,
+        )
+    }
+
+    #[test]
+    fn a_scenario_reads_its_timing_table_and_names_a_bad_key_with_its_line() {
+        let sc = Scenario::paper().expect("shipped");
+        assert_eq!(sc.timing, Timing::default());
+        let ideal = paper_with("preset = \"none\"\nsensor_offset_ms = 3.0").expect("valid");
+        assert!((ideal.timing.sensor_offset_ms - 3.0).abs() < 1e-12);
+        assert!(ideal.timing.exposure_ms.abs() < 1e-12);
+        let e = paper_with("exposure_ms = 9.0").expect_err("too long an exposure");
+        let ScenarioError::Invalid { key, line, .. } = &e else {
+            panic!("{e}");
+        };
+        assert_eq!(key.as_deref(), Some("timing.exposure_ms"), "{e}");
+        let last = include_str!("../../assets/scenarios/paper.toml")
+            .lines()
+            .count();
+        assert!(line.is_some_and(|l| l > last), "{e}");
     }
 }

@@ -32,6 +32,8 @@ pub(super) struct FileSpec {
     pub(super) safety: SafetyLimits,
     #[serde(default)]
     pub(super) start: StartSpec,
+    #[serde(default)]
+    pub(super) timing: crate::sim::timing::TimingSpec,
     #[serde(default, rename = "workpiece")]
     pub(super) workpieces: Vec<Spanned<WorkpieceSpec>>,
 }

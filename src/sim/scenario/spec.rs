@@ -212,4 +212,6 @@ pub struct Scenario {
     pub workpieces: Vec<Workpiece>,
     /// Start poses.
     pub start: StartPoses,
+    /// The cell's timing on the move: position reports, exposure, latencies, clocks.
+    pub timing: crate::sim::timing::Timing,
 }

@@ -303,6 +303,10 @@ impl Ctx<'_> {
         if let Err((field, message)) = spec.safety.validate() {
             return Err(self.err(None, &format!("safety.{field}"), message));
         }
+        let timing = spec
+            .timing
+            .resolve()
+            .map_err(|e| self.err(None, &format!("timing.{}", e.field), e.reason))?;
         if spec.workpieces.len() > bounds::MAX_WORKPIECES {
             return Err(self.err(
                 spec.workpieces
@@ -405,6 +409,7 @@ impl Ctx<'_> {
             safety: spec.safety,
             workpieces,
             start,
+            timing,
         })
     }
 }
