@@ -151,6 +151,7 @@ fn a_damaged_line_is_caught_by_its_crc() {
             Record::Header(_) => "header",
             Record::Taught(_) => "taught",
             Record::Manoeuvre(_) => "manoeuvre",
+            Record::Stream(_) => "stream",
             Record::End(_) => "end",
         })
         .collect();

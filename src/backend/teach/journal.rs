@@ -28,7 +28,7 @@ use crate::geometry::Location;
 /// The schema name of a journal's header.
 pub const JOURNAL_SCHEMA: &str = "seampilot.journal";
 /// The journal format's version.
-pub const JOURNAL_VERSION: u32 = 1;
+pub const JOURNAL_VERSION: u32 = 2;
 
 /// A journal that cannot be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -113,6 +113,7 @@ pub struct JournalEnd {
 /// One line of a journal.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(clippy::large_enum_variant)] // one header a journal, its parameters inline
 pub enum Record {
     /// The first line.
     Header(JournalHeader),
@@ -121,8 +122,20 @@ pub enum Record {
     /// A re-configuration between two locations (backed off along −zs,
     /// moved in joint space, came back): replay does the same there.
     Manoeuvre(Manoeuvre),
+    /// Raw readings and position reports of a teach on the move (version 2):
+    /// everything measured is kept, whatever the locations made of it.
+    Stream(StreamRecord),
     /// The end of a teach.
     End(JournalEnd),
+}
+
+/// A batch of what the sensor and the controller sent on the move.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StreamRecord {
+    /// The sensor's readings, stamped on its clock.
+    pub readings: Vec<crate::backend::devices::SeamReading>,
+    /// The controller's position reports, stamped on its clock.
+    pub poses: Vec<crate::model::timing::StampedPose>,
 }
 
 /// A change of arm configuration mid-seam, as the journal keeps it.
@@ -294,6 +307,15 @@ impl JournalWriter {
         self.write(&Record::Manoeuvre(m.clone()))
     }
 
+    /// Append a batch of raw readings and position reports (flushed and
+    /// synced before it returns).
+    ///
+    /// # Errors
+    /// The file system.
+    pub fn stream(&mut self, batch: &StreamRecord) -> Result<(), JournalError> {
+        self.write(&Record::Stream(batch.clone()))
+    }
+
     /// Write the end record.
     ///
     /// # Errors
@@ -318,6 +340,8 @@ pub struct Recovered {
     pub end: Option<JournalEnd>,
     /// The re-configurations mid-seam, in order.
     pub manoeuvres: Vec<Manoeuvre>,
+    /// The raw readings and position reports of a teach on the move, in order.
+    pub stream: Vec<StreamRecord>,
     /// What was skipped, and why (a cut-short or damaged last line).
     pub warnings: Vec<String>,
 }
@@ -360,6 +384,7 @@ pub fn parse(text: &str, shown: &str) -> Result<Recovered, JournalError> {
     let mut points: Vec<TaughtPoint> = Vec::new();
     let mut end: Option<JournalEnd> = None;
     let mut manoeuvres = Vec::new();
+    let mut stream = Vec::new();
     let mut warnings = Vec::new();
     let n = lines.len();
     for (i, raw) in lines.iter().enumerate() {
@@ -428,6 +453,7 @@ pub fn parse(text: &str, shown: &str) -> Result<Recovered, JournalError> {
                 points.push(t);
             }
             Record::Manoeuvre(m) => manoeuvres.push(m),
+            Record::Stream(batch) => stream.push(batch),
             Record::End(e) => end = Some(e),
         }
     }
@@ -437,6 +463,7 @@ pub fn parse(text: &str, shown: &str) -> Result<Recovered, JournalError> {
         points,
         end,
         manoeuvres,
+        stream,
         warnings,
     })
 }

@@ -28,6 +28,7 @@ pub mod accuracy;
 pub mod best;
 pub mod fit;
 pub mod journal;
+pub mod moving;
 pub mod predict;
 pub mod replay;
 pub mod session;
@@ -62,6 +63,18 @@ crate::model::named::named_enum! {
         /// One stop per location, prediction, adaptive Δ, averaging, smoothing.
         #[default]
         Best = "best",
+        /// On the move: no stops, every reading paired with the robot's pose
+        /// by time (issue 14).
+        Move = "move",
+    }
+}
+
+impl TeachMethod {
+    /// Does it take [`TeachOptions`] (prediction, averaging, smoothing)? The
+    /// paper's method does not; the best and move methods do.
+    #[must_use]
+    pub fn has_options(self) -> bool {
+        !matches!(self, TeachMethod::Paper)
     }
 }
 
@@ -188,6 +201,9 @@ pub struct TeachParams {
     pub center: CenterParams,
     /// Free text stored in the path's metadata.
     pub note: String,
+    /// The sensor's clock against the controller's (`calibrate-timing`; the
+    /// sensor tool file keeps it): the move method pairs readings with it.
+    pub sensor_clock: crate::model::timing::SensorClock,
 }
 
 impl Default for TeachParams {
@@ -203,6 +219,7 @@ impl Default for TeachParams {
             journal: None,
             center: CenterParams::default(),
             note: String::new(),
+            sensor_clock: crate::model::timing::SensorClock::SAME,
         }
     }
 }
@@ -228,6 +245,17 @@ impl TeachParams {
             min_step_mm: d.min_step_mm.min(step_mm),
             max_step_mm: step_mm,
             ..d
+        }
+    }
+
+    /// On the move at `speed_mm_s`, the path resampled every `spacing_mm`;
+    /// the best method's options (its smoothing) for the dense points.
+    #[must_use]
+    pub fn on_the_move(speed_mm_s: f64, spacing_mm: f64) -> Self {
+        Self {
+            method: TeachMethod::Move,
+            speed_mm_s,
+            ..Self::best(spacing_mm)
         }
     }
 
@@ -259,7 +287,7 @@ impl TeachParams {
                 self.max_length_mm
             ));
         }
-        if self.method == TeachMethod::Best {
+        if self.method.has_options() {
             let o = &self.options;
             if o.adapt
                 && !(self.min_step_mm > 0.0
@@ -435,6 +463,7 @@ pub fn teach(
     let finish = match p.method {
         TeachMethod::Paper => steps::run(&mut s, &centered),
         TeachMethod::Best => best::run(&mut s, &centered),
+        TeachMethod::Move => moving::run(&mut s, &centered),
     };
     let (ended, end_message) = match finish {
         Finish::End { reason, detail } => (reason, detail),
@@ -460,7 +489,7 @@ pub fn teach(
         readings,
         ..
     } = s;
-    if p.method == TeachMethod::Best && p.options.smooth {
+    if p.method.has_options() && p.options.smooth {
         ctx.emit(ProcedureEvent::Step {
             index: 3,
             total: 3,
@@ -504,7 +533,7 @@ pub fn teach(
     };
     Ok(TeachReport {
         method: p.method,
-        options: (p.method == TeachMethod::Best).then(|| p.options.clone()),
+        options: p.method.has_options().then(|| p.options.clone()),
         length_mm: path.points.last().map_or(0.0, |q| q.arc_mm),
         path,
         raw: taught,
@@ -541,7 +570,7 @@ pub fn build_path(
     tool: &Location,
     ended: Option<TeachEnd>,
 ) -> PathFile {
-    let smoothing = p.method == TeachMethod::Best && p.options.smooth && taught.len() >= 2;
+    let smoothing = p.method.has_options() && p.options.smooth && taught.len() >= 2;
     let points: Vec<PathPoint> = if smoothing {
         smooth::smooth_and_resample(
             taught,
@@ -591,7 +620,7 @@ pub fn build_path(
             method: p.method.name().to_owned(),
             step_mm: p.step_mm,
             note: p.note.clone(),
-            options: if p.method == TeachMethod::Best {
+            options: if p.method.has_options() {
                 p.options.labels()
             } else {
                 Vec::new()

@@ -76,6 +76,9 @@ pub fn method_hint(m: TeachMethod) -> &'static str {
         TeachMethod::Best => {
             "One stop a location: predicts the curve, adapts Δ, averages 4 readings, smooths the path (about 3× more accurate)."
         }
+        TeachMethod::Move => {
+            "No stops: follows the predicted seam at the set speed, every 200 Hz reading paired with the robot's position by time (the sensor clock as calibrated), then smoothed."
+        }
     }
 }
 
@@ -304,6 +307,7 @@ impl TeachPanel {
         let mut params = match cx.prefs.teach_method {
             TeachMethod::Paper => TeachParams::paper(step),
             TeachMethod::Best => TeachParams::best(step),
+            TeachMethod::Move => TeachParams::on_the_move(cx.prefs.speed_mm_s, step),
         };
         params.journal = Some(journal.clone());
         "taught in the seampilot GUI".clone_into(&mut params.note);

@@ -1,0 +1,85 @@
+//! Teaching on the move (issue 14) against the simulator's truth: the robot
+//! never stops along the seam, every reading is paired with the robot's pose
+//! by time, and the path is as good as the best stop-and-go method's in a
+//! fraction of the robot time — with the sensor's clock known; with a clock
+//! 7 ms wrong the path shows it.
+
+mod support {
+    pub mod scenarios;
+    pub mod teach;
+}
+
+use seampilot::backend::teach::{TeachEnd, TeachMethod, TeachParams, TeachReport};
+use seampilot::model::timing::SensorClock;
+
+use support::scenarios::NoisePreset;
+use support::teach::{rig, shipped};
+
+/// Teach `name` on the move at `speed`, the clock as `clock` (`None`: the
+/// simulated one, as `calibrate-timing` would have found it).
+fn on_the_move(
+    name: &str,
+    preset: NoisePreset,
+    seed: u64,
+    speed: f64,
+    clock: Option<SensorClock>,
+) -> TeachReport {
+    let mut rig = rig(shipped(name, preset, seed));
+    let truth = rig.sim.world().timing.sensor_clock();
+    let p = TeachParams {
+        sensor_clock: clock.unwrap_or(truth),
+        ..TeachParams::on_the_move(speed, 1.0)
+    };
+    rig.teach(&p).0
+}
+
+#[test]
+fn on_the_move_the_sine_plate_is_taught_without_stops_and_follows_the_seam() {
+    let r = on_the_move("sine", NoisePreset::None, 1, 50.0, None);
+    assert_eq!(r.method, TeachMethod::Move);
+    assert_eq!(r.ended, TeachEnd::SeamLost, "{}", r.end_message);
+    assert!(r.length_mm > 200.0, "{} mm of a 215.7 mm seam", r.length_mm);
+    let a = r.accuracy.expect("simulator");
+    assert!(a.rms_um < 10.0 && a.max_um < 40.0, "{a:?}");
+    // One continuous motion after centering: the moves are centering's and one.
+    let best = rig(shipped("sine", NoisePreset::None, 1))
+        .teach(&TeachParams::best(1.0))
+        .0;
+    assert!(
+        r.robot_time_s * 5.0 <= best.robot_time_s,
+        "{:.1} s on the move, {:.1} s stop and go",
+        r.robot_time_s,
+        best.robot_time_s
+    );
+    assert!(r.moves < 20, "{} moves", r.moves);
+    eprintln!(
+        "sine, exact: {:.1} mm in {:.2} s on the move ({:.1} µm RMS, {:.1} µm max), best {:.1} s",
+        r.length_mm, r.robot_time_s, a.rms_um, a.max_um, best.robot_time_s
+    );
+}
+
+#[test]
+fn with_the_papers_noise_the_targets_hold_on_the_move_and_a_wrong_clock_shows() {
+    let mut squares = Vec::new();
+    for seed in [1, 2] {
+        let r = on_the_move("sine", NoisePreset::Paper, seed, 50.0, None);
+        let a = r.accuracy.expect("simulator");
+        assert!(a.max_um <= 80.0, "seed {seed}: {a:?}");
+        eprintln!(
+            "sine, paper noise, seed {seed}: {:.1} µm RMS, {:.1} µm max, {:.2} s, {} readings",
+            a.rms_um, a.max_um, r.robot_time_s, r.readings
+        );
+        squares.push(a.rms_um * a.rms_um);
+    }
+    let rms = (squares.iter().sum::<f64>() / squares.len() as f64).sqrt();
+    assert!(rms <= 30.0, "{rms:.1} µm RMS");
+    // The clocks taken as one: every point 7.3 ms late, 365 µm at 50 mm/s
+    // along the seam — across it where the seam curves.
+    let wrong = on_the_move("sine", NoisePreset::None, 1, 50.0, Some(SensorClock::SAME));
+    let a = wrong.accuracy.expect("simulator");
+    eprintln!(
+        "sine, clock taken as the controller's: {:.1} µm RMS, {:.1} µm max",
+        a.rms_um, a.max_um
+    );
+    assert!(a.max_um > 80.0, "{a:?}");
+}
