@@ -4,6 +4,7 @@
 //! holds the data every layer speaks.
 //! Procedures are generic over the traits; none knows whether the cell is simulated.
 
+pub mod calibration;
 pub mod cell;
 pub mod center;
 pub mod devices;

@@ -5,8 +5,8 @@
 //! first moves the robot as an operator would (a joint move to the cell's
 //! start pose with the right tool), then runs the procedure, confirming its
 //! requests (the simulator; on hardware the operator's flags decide). The
-//! Monte Carlo arms call the procedures directly on fresh simulated cells
-//! with a [`RecordingContext`]: thousands of runs need no thread each.
+//! Monte Carlo arms run the headless calibrations of
+//! [`crate::sim::monte_carlo`] and print their summary.
 
 use std::fmt::Write as _;
 
@@ -16,22 +16,23 @@ use serde_json::json;
 
 use super::common::{CellArgs, load_scenario};
 use super::monte_carlo::McArgs;
-use crate::backend::focus::{FocusMethod, FocusParams, FocusReport, calibrate_focus};
-use crate::backend::procedure::{ProcedureError, RecordingContext};
+use crate::backend::ToolKind;
+use crate::backend::focus::{FocusMethod, FocusParams, FocusReport};
+use crate::backend::procedure::ProcedureError;
 use crate::backend::tcp::error_table::{ErrorModel, ErrorTableParams, error_table};
-pub use crate::backend::tcp::monte_carlo::{McRun, McSummary, summarise};
-use crate::backend::tcp::monte_carlo::{flange_sigma, run_parallel};
-use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport, calibrate_tcp};
-use crate::backend::{Cell, ToolKind};
+use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport};
 use crate::cli::common::{Answer, Session};
 use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::output::OutputTarget;
-use crate::files::tool::{CalibrationRecord, CausticRecord, ToolFile};
+use crate::files::tool::CalibrationRecord;
 use crate::geometry::Location;
 use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
-use crate::sim::{Scenario, SimCell, TimeMode};
-
-/// Speed of the operator's move to the start pose (mm/s).
+// The headless runs live in the simulator's layer; these names stay here
+// for the callers that still import them from the CLI.
+pub use crate::sim::monte_carlo::{
+    McRun, McSummary, focus_on_sim, mc_focus, mc_tcp, mc_tcp_params, operator_to, summarise,
+    tcp_on_sim,
+};
 
 /// Arguments of `seampilot error-table`.
 #[derive(Debug, Clone, Args)]
@@ -226,19 +227,6 @@ impl CalibrateTcpArgs {
     }
 }
 
-/// Move the robot as an operator would: the tool of `kind` active, a joint
-/// move to `target`.
-pub fn operator_to(
-    cell: &mut Cell,
-    kind: ToolKind,
-    target: Option<Location>,
-    what: &str,
-) -> anyhow::Result<()> {
-    let target = target.ok_or_else(|| anyhow!("the cell's layout gives no {what}"))?;
-    crate::backend::motion::position_tool(cell, kind, target)
-        .map_err(|e| anyhow!("cannot put the {kind:?} TCP at the {what} {target}: {e}"))
-}
-
 /// Run `seampilot calibrate-tcp` — through the backend thread, as the GUI does.
 pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
     let p = a.params()?;
@@ -260,14 +248,7 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
     if let Some(out) = &target {
-        let record = CalibrationRecord {
-            method: format!("sensor-tcp/{}", report.method.name()),
-            sigma_um: report.predicted_sigma_um,
-            date: crate::files::now_rfc3339(),
-            assumed: report.assumed_tool,
-            cell: session.mode.cell_name(),
-            caustics: Vec::new(),
-        };
+        let record = report.record(crate::files::now_rfc3339(), session.mode.cell_name());
         save_tool(
             out,
             ToolKind::Sensor,
@@ -311,13 +292,7 @@ fn save_tool(
     record: CalibrationRecord,
     report: serde_json::Value,
 ) -> anyhow::Result<()> {
-    let name = match kind {
-        ToolKind::Sensor => "sensor (calibrated)",
-        ToolKind::Laser => "laser (calibrated)",
-    };
-    let mut f = ToolFile::new(name, Some(kind), &Location::from_array(trans));
-    f.trans = trans;
-    f.calibration = Some(record);
+    let f = crate::backend::calibration::tool_file("", kind, trans, record);
     out.check()?;
     f.save(out.path())?;
     if let Some((_, Some(d))) = crate::files::history::archive_tool(&f, report)? {
@@ -482,19 +457,6 @@ pub fn tcp_text(r: &TcpReport, mode: &crate::backend::CellMode) -> String {
     s
 }
 
-/// One sensor TCP calibration on a fresh simulated cell of `scenario` with
-/// `seed`, started as an operator would start it.
-pub fn tcp_on_sim(mut scenario: Scenario, seed: u64, p: &TcpParams) -> Result<TcpReport, String> {
-    scenario.seed = seed;
-    let sim = SimCell::new(scenario, TimeMode::Virtual);
-    let mut cell = sim.cell();
-    let start = cell.layout.calibration_start;
-    operator_to(&mut cell, ToolKind::Sensor, start, "calibration start pose")
-        .map_err(|e| e.to_string())?;
-    let mut ctx = RecordingContext::quiet(cell.stop.clone());
-    calibrate_tcp(&mut cell, &mut ctx, p).map_err(|e| e.to_string())
-}
-
 /// Print a Monte Carlo summary.
 pub fn print_summary(m: &McSummary, json: bool) -> anyhow::Result<()> {
     if json {
@@ -536,46 +498,10 @@ pub fn print_summary(m: &McSummary, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The parameters the Monte Carlo runs of the sensor calibration use: the
-/// defaults, the method, no verification.
-///
-/// # Errors
-/// An unknown method.
-pub fn mc_tcp_params(method: &str) -> anyhow::Result<TcpParams> {
-    Ok(TcpParams {
-        method: method.parse().map_err(|e: String| anyhow!(e))?,
-        verify: false,
-        ..TcpParams::default()
-    })
-}
-
-/// `runs` seeded sensor calibrations (run i: seed + i) on `threads` threads.
-#[must_use]
-pub fn mc_tcp(
-    scenario: &Scenario,
-    p: &TcpParams,
-    runs: usize,
-    seed: u64,
-    threads: usize,
-) -> Vec<Result<McRun, String>> {
-    run_parallel(runs, threads, |i| {
-        let r = tcp_on_sim(scenario.clone(), seed + i as u64, p)?;
-        let err = r.error_um.ok_or("the simulator reported no truth")?;
-        let tool = Location::from_array(r.calibrated_tool);
-        Ok(McRun {
-            error_um: err,
-            sigma_um: flange_sigma(&tool, &r.predicted_cov_um2),
-            moves: r.moves,
-            time_s: r.robot_time_s,
-            iterations: r.iterations.len(),
-        })
-    })
-}
-
 /// `monte-carlo --procedure tcp`.
 pub fn monte_carlo_tcp(args: &McArgs) -> anyhow::Result<()> {
     let scenario = load_scenario(&args.scenario)?;
-    let p = mc_tcp_params(&args.method)?;
+    let p = mc_tcp_params(&args.method).map_err(|e| anyhow!(e))?;
     let results = mc_tcp(
         &scenario,
         &p,
@@ -688,14 +614,7 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
     if let Some(out) = &target {
-        let record = CalibrationRecord {
-            method: format!("laser-focus/{}", report.method.name()),
-            sigma_um: report.predicted_sigma_um,
-            date: crate::files::now_rfc3339(),
-            assumed: report.assumed_tool,
-            cell: session.mode.cell_name(),
-            caustics: report.caustics.iter().map(CausticRecord::of).collect(),
-        };
+        let record = report.record(crate::files::now_rfc3339(), session.mode.cell_name());
         save_tool(
             out,
             ToolKind::Laser,
@@ -800,46 +719,6 @@ pub fn focus_text(
         r.moves, r.robot_time_s, r.pulses, r.laser_on_s
     );
     s
-}
-
-/// One laser-focus calibration on a fresh simulated cell of `scenario` with
-/// `seed`, started as an operator would start it (the sensor tool as assumed).
-pub fn focus_on_sim(
-    mut scenario: Scenario,
-    seed: u64,
-    p: &FocusParams,
-) -> Result<FocusReport, String> {
-    scenario.seed = seed;
-    let sim = SimCell::new(scenario, TimeMode::Virtual);
-    let mut cell = sim.cell();
-    let start = cell.layout.focus_start;
-    operator_to(&mut cell, ToolKind::Laser, start, "focus start pose")
-        .map_err(|e| e.to_string())?;
-    let mut ctx = RecordingContext::quiet(cell.stop.clone());
-    calibrate_focus(&mut cell, &mut ctx, p).map_err(|e| e.to_string())
-}
-
-/// `runs` seeded focus calibrations (run i: seed + i) on `threads` threads.
-#[must_use]
-pub fn mc_focus(
-    scenario: &Scenario,
-    p: &FocusParams,
-    runs: usize,
-    seed: u64,
-    threads: usize,
-) -> Vec<Result<McRun, String>> {
-    run_parallel(runs, threads, |i| {
-        let r = focus_on_sim(scenario.clone(), seed + i as u64, p)?;
-        let err = r.error_um.ok_or("the simulator reported no truth")?;
-        let tool = Location::from_array(r.calibrated_tool);
-        Ok(McRun {
-            error_um: err,
-            sigma_um: flange_sigma(&tool, &r.predicted_cov_um2),
-            moves: r.moves,
-            time_s: r.robot_time_s,
-            iterations: r.iterations.len(),
-        })
-    })
 }
 
 /// `monte-carlo --procedure focus`.

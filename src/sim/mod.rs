@@ -10,6 +10,7 @@
 pub mod beam;
 pub mod bounds;
 pub mod device;
+pub mod monte_carlo;
 pub mod robot;
 pub mod scenario;
 pub mod sensor;

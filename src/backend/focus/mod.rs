@@ -31,12 +31,13 @@ use self::best::FocusEstimate;
 use self::caustic::BeamNoise;
 use self::laser::{LaserLimits, LaserSession};
 use self::scan::{Caustic, CausticSpec, ScanCtx, ScanParams, caustic};
+use crate::backend::calibration::ToolCalibration;
 use crate::backend::cell::Cell;
 use crate::backend::procedure::{
     Axis, ConfirmKind, ConfirmRequest, During, ProcedureContext, ProcedureError, ProcedureEvent,
     run_safely,
 };
-use crate::backend::tcp::components::{compose, offset_in_tool};
+use crate::backend::tcp::components::compose;
 use crate::backend::tcp::iteration::{IterationRecord, StopRule};
 use crate::backend::tcp::measure::{Motion, pose_label};
 use crate::backend::tcp::planner::reachable;
@@ -176,22 +177,10 @@ pub struct BeamSummary {
 /// Everything the wizard shows, and what `calibrate-focus --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FocusReport {
-    /// The method.
-    pub method: FocusMethod,
-    /// The laser tool the calibration started from.
-    pub assumed_tool: [f64; 6],
-    /// The calibrated laser tool.
-    pub calibrated_tool: [f64; 6],
-    /// The simulator's true laser tool (simulator only).
-    pub true_tool: Option<[f64; 6]>,
-    /// calibrated − assumed, in the assumed tool's frame (µm).
-    pub correction_um: [f64; 3],
-    /// calibrated − true translation, flange axes (simulator only, µm).
-    pub error_um: Option<[f64; 3]>,
-    /// Predicted 1σ, tool axes (µm): x, y across the beam, z along it.
-    pub predicted_sigma_um: [f64; 3],
-    /// Its covariance (µm²).
-    pub predicted_cov_um2: [[f64; 3]; 3],
+    /// The method, the tool before and after, the correction and its σ
+    /// (flattened: the JSON keeps them as the report's own fields).
+    #[serde(flatten)]
+    pub calibration: ToolCalibration<FocusMethod>,
     /// The beam.
     pub caustic: BeamSummary,
     /// Every caustic: planes and fit per orientation.
@@ -417,17 +406,13 @@ fn body(
         .map(|t| (t.true_laser_tool(), t.true_sensor_tool()));
     let sensor = cell.tools.sensor;
     Ok(FocusReport {
-        method: p.method,
-        assumed_tool: assumed.to_array(),
-        calibrated_tool: calibrated.to_array(),
-        true_tool: truth.map(|t| t.0.to_array()),
-        correction_um: offset_in_tool(&assumed, &calibrated).map(|v| v * 1e3),
-        error_um: truth.map(|(t, _)| {
-            let d = calibrated.position() - t.position();
-            [d.x * 1e3, d.y * 1e3, d.z * 1e3]
-        }),
-        predicted_sigma_um: [0, 1, 2].map(|i| cov[i][i].max(0.0).sqrt()),
-        predicted_cov_um2: cov,
+        calibration: ToolCalibration::new(
+            p.method,
+            &assumed,
+            &calibrated,
+            truth.as_ref().map(|t| &t.0),
+            cov,
+        ),
         caustic: beam,
         caustics,
         iterations,

@@ -34,12 +34,13 @@ use serde::{Deserialize, Serialize};
 pub use error_table::{ErrorModel, ErrorRow, ErrorTableParams, error_table};
 
 use self::best::BestEstimate;
-use self::components::{compose, offset_in_tool};
+use self::components::compose;
 use self::iteration::{IterationRecord, StopRule};
 use self::measure::{MeasureSettings, Motion, Observation, RotationSet};
 use self::paper::{ComponentChoice, PaperSettings};
 use self::planner::{NoiseModel, Plan, PlanParams};
 use self::verify::{Verification, VerifyParams};
+use crate::backend::calibration::ToolCalibration;
 use crate::backend::cell::Cell;
 use crate::backend::center::{CenterParams, center_on_seam};
 use crate::backend::procedure::{
@@ -242,22 +243,10 @@ pub struct PaperDetails {
 /// Everything the wizard shows, and what `calibrate-tcp --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TcpReport {
-    /// The method.
-    pub method: TcpMethod,
-    /// The tool the calibration started from (`[x, y, z, yaw, pitch, roll]`).
-    pub assumed_tool: [f64; 6],
-    /// The calibrated tool.
-    pub calibrated_tool: [f64; 6],
-    /// The simulator's true tool (simulator only).
-    pub true_tool: Option<[f64; 6]>,
-    /// calibrated − assumed, in the assumed tool's frame (µm).
-    pub correction_um: [f64; 3],
-    /// calibrated − true translation in the flange frame (simulator only, µm).
-    pub error_um: Option<[f64; 3]>,
-    /// Predicted 1σ of the calibrated translation, tool axes (µm).
-    pub predicted_sigma_um: [f64; 3],
-    /// Its covariance (µm², tool axes).
-    pub predicted_cov_um2: [[f64; 3]; 3],
+    /// The method, the tool before and after, the correction and its σ
+    /// (flattened: the JSON keeps them as the report's own fields).
+    #[serde(flatten)]
+    pub calibration: ToolCalibration<TcpMethod>,
     /// Every iteration (the best method has one).
     pub iterations: Vec<IterationRecord<Vec<RotationSet>>>,
     /// Table 1 (eq. 7) for the paper's angles and the stated errors.
@@ -456,20 +445,8 @@ fn body(
     motion.move_to(cell, ctx, &start, "the start position")?;
 
     let truth = cell.truth.as_ref().map(|t| t.true_sensor_tool());
-    let error_um = truth.map(|t| {
-        let d = calibrated.position() - t.position();
-        [d.x * 1e3, d.y * 1e3, d.z * 1e3]
-    });
-    let correction = offset_in_tool(&assumed, &calibrated);
     Ok(TcpReport {
-        method: p.method,
-        assumed_tool: assumed.to_array(),
-        calibrated_tool: calibrated.to_array(),
-        true_tool: truth.map(|t| t.to_array()),
-        correction_um: correction.map(|v| v * 1e3),
-        error_um,
-        predicted_sigma_um: [0, 1, 2].map(|i| cov_um2[i][i].max(0.0).sqrt()),
-        predicted_cov_um2: cov_um2,
+        calibration: ToolCalibration::new(p.method, &assumed, &calibrated, truth.as_ref(), cov_um2),
         iterations,
         error_table: table,
         paper,

@@ -1,0 +1,127 @@
+//! Calibrations run headless on fresh simulated cells, for the Monte Carlo
+//! studies, the sweeps and the tests: each run starts as an operator would
+//! start it (a joint move to the cell's start pose with the right tool) and
+//! calls the procedure directly with a quiet [`RecordingContext`], so
+//! thousands of runs need no backend thread each.
+
+use crate::backend::calibration::ToolCalibration;
+use crate::backend::cell::{Cell, ToolKind};
+use crate::backend::focus::{FocusParams, FocusReport, calibrate_focus};
+use crate::backend::procedure::RecordingContext;
+pub use crate::backend::tcp::monte_carlo::{McRun, McSummary, summarise};
+use crate::backend::tcp::monte_carlo::{flange_sigma, run_parallel};
+use crate::backend::tcp::{TcpParams, TcpReport, calibrate_tcp};
+use crate::geometry::Location;
+use crate::sim::{Scenario, SimCell, TimeMode};
+
+/// Move the robot as an operator would: the tool of `kind` active, a joint
+/// move to `target` (`what` names it in the error, e.g. "focus start pose").
+///
+/// # Errors
+/// No target in the cell's layout, or the move failed.
+pub fn operator_to(
+    cell: &mut Cell,
+    kind: ToolKind,
+    target: Option<Location>,
+    what: &str,
+) -> Result<(), String> {
+    let target = target.ok_or_else(|| format!("the cell's layout gives no {what}"))?;
+    crate::backend::motion::position_tool(cell, kind, target)
+        .map_err(|e| format!("cannot put the {kind:?} TCP at the {what} {target}: {e}"))
+}
+
+/// One sensor TCP calibration on a fresh simulated cell of `scenario` with
+/// `seed`, started as an operator would start it.
+///
+/// # Errors
+/// The start pose cannot be reached, or the calibration failed.
+pub fn tcp_on_sim(mut scenario: Scenario, seed: u64, p: &TcpParams) -> Result<TcpReport, String> {
+    scenario.seed = seed;
+    let sim = SimCell::new(scenario, TimeMode::Virtual);
+    let mut cell = sim.cell();
+    let start = cell.layout.calibration_start;
+    operator_to(&mut cell, ToolKind::Sensor, start, "calibration start pose")?;
+    let mut ctx = RecordingContext::quiet(cell.stop.clone());
+    calibrate_tcp(&mut cell, &mut ctx, p).map_err(|e| e.to_string())
+}
+
+/// One laser-focus calibration on a fresh simulated cell of `scenario` with
+/// `seed`, started as an operator would start it (the sensor tool as assumed).
+///
+/// # Errors
+/// The start pose cannot be reached, or the calibration failed.
+pub fn focus_on_sim(
+    mut scenario: Scenario,
+    seed: u64,
+    p: &FocusParams,
+) -> Result<FocusReport, String> {
+    scenario.seed = seed;
+    let sim = SimCell::new(scenario, TimeMode::Virtual);
+    let mut cell = sim.cell();
+    let start = cell.layout.focus_start;
+    operator_to(&mut cell, ToolKind::Laser, start, "focus start pose")?;
+    let mut ctx = RecordingContext::quiet(cell.stop.clone());
+    calibrate_focus(&mut cell, &mut ctx, p).map_err(|e| e.to_string())
+}
+
+/// The parameters the Monte Carlo runs of the sensor calibration use: the
+/// defaults, the method (`"paper"`, `"best"`), no verification.
+///
+/// # Errors
+/// An unknown method.
+pub fn mc_tcp_params(method: &str) -> Result<TcpParams, String> {
+    Ok(TcpParams {
+        method: method.parse()?,
+        verify: false,
+        ..TcpParams::default()
+    })
+}
+
+/// One Monte Carlo sample from a calibration's head: the error against the
+/// truth and the predicted σ, both in flange axes (µm).
+fn sample<M>(
+    c: &ToolCalibration<M>,
+    moves: usize,
+    time_s: f64,
+    iterations: usize,
+) -> Result<McRun, String> {
+    let err = c.error_um.ok_or("the simulator reported no truth")?;
+    let tool = Location::from_array(c.calibrated_tool);
+    Ok(McRun {
+        error_um: err,
+        sigma_um: flange_sigma(&tool, &c.predicted_cov_um2),
+        moves,
+        time_s,
+        iterations,
+    })
+}
+
+/// `runs` seeded sensor calibrations (run i: seed + i) on `threads` threads.
+#[must_use]
+pub fn mc_tcp(
+    scenario: &Scenario,
+    p: &TcpParams,
+    runs: usize,
+    seed: u64,
+    threads: usize,
+) -> Vec<Result<McRun, String>> {
+    run_parallel(runs, threads, |i| {
+        let r = tcp_on_sim(scenario.clone(), seed + i as u64, p)?;
+        sample(&r.calibration, r.moves, r.robot_time_s, r.iterations.len())
+    })
+}
+
+/// `runs` seeded focus calibrations (run i: seed + i) on `threads` threads.
+#[must_use]
+pub fn mc_focus(
+    scenario: &Scenario,
+    p: &FocusParams,
+    runs: usize,
+    seed: u64,
+    threads: usize,
+) -> Vec<Result<McRun, String>> {
+    run_parallel(runs, threads, |i| {
+        let r = focus_on_sim(scenario.clone(), seed + i as u64, p)?;
+        sample(&r.calibration, r.moves, r.robot_time_s, r.iterations.len())
+    })
+}
