@@ -23,7 +23,7 @@ use crate::geometry::Location;
 use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
 use crate::ui::actions::Action;
 use crate::ui::dialogs::{DialogKind, DialogSpec};
-use crate::ui::live::RunFollower;
+use crate::ui::run::RunTracker;
 use crate::ui::theme::Status;
 use crate::ui::widgets::{card_sized, muted, num, pill, stop_button};
 
@@ -62,7 +62,7 @@ pub struct ReplayPanel {
     load_error: Option<String>,
     confirm_move: bool,
     /// The run this panel started.
-    follow: RunFollower,
+    follow: RunTracker,
     /// The run's readings, as they arrive.
     live: Vec<LiveReading>,
     arc_span_mm: f64,
@@ -108,7 +108,7 @@ impl ReplayPanel {
     }
 
     fn follow(&mut self, cx: &PanelContext<'_>) {
-        let Some((events, result)) = self.follow.take(cx.live, REPLAY_NAME) else {
+        let Some((events, result)) = self.follow.take(cx.live) else {
             return;
         };
         for e in events {
@@ -334,7 +334,7 @@ impl ReplayPanel {
                     cx.act(Action::Send(Command::Start(ProcedureRequest::Replay(
                         Box::new(params),
                     ))));
-                    self.follow.request(cx.live);
+                    self.follow.request(cx.live, REPLAY_NAME);
                     self.live.clear();
                     self.report = None;
                     self.error = None;

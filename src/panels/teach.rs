@@ -35,7 +35,7 @@ use crate::geometry::Location;
 use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
 use crate::ui::actions::Action;
 use crate::ui::dialogs::{DialogKind, DialogSpec};
-use crate::ui::live::RunFollower;
+use crate::ui::run::RunTracker;
 use crate::ui::theme::{Palette, Status};
 use crate::ui::view3d::{Camera, Scene, View3d};
 use crate::ui::widgets::{card_sized, muted, num, pill, stop_button};
@@ -98,7 +98,7 @@ struct FoundJournal {
 #[allow(clippy::struct_excessive_bools)] // independent switches of the panel
 pub struct TeachPanel {
     /// The run this panel started.
-    follow: RunFollower,
+    follow: RunTracker,
     /// The locations as taught, in order.
     stops: Vec<TaughtPoint>,
     /// The latest sensor reading of the run.
@@ -160,7 +160,7 @@ impl TeachPanel {
 
     /// Take the events of the run this panel started.
     fn follow(&mut self, cx: &mut PanelContext<'_>) {
-        let Some((events, result)) = self.follow.take(cx.live, TEACH_NAME) else {
+        let Some((events, result)) = self.follow.take(cx.live) else {
             return;
         };
         for e in events {
@@ -669,7 +669,7 @@ impl TeachPanel {
         cx.act(Action::Send(Command::Start(ProcedureRequest::Teach(
             Box::new(params),
         ))));
-        self.follow.request(cx.live);
+        self.follow.request(cx.live, TEACH_NAME);
         self.stops.clear();
         self.reading = None;
         self.report = None;

@@ -13,6 +13,7 @@ pub mod dialogs;
 pub mod live;
 pub mod panel;
 pub mod prefs;
+pub mod run;
 pub mod strip_chart;
 pub mod theme;
 pub mod view3d;
