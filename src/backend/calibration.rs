@@ -148,6 +148,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::float_cmp)] // exact: the values are exact in binary
     fn the_head_reads_the_correction_in_tool_axes_and_the_error_against_the_truth() {
         let assumed = Location::trans(0.0, 0.0, 250.0, 0.0, 0.0, 0.0);
         let calibrated = Location::trans(0.1, -0.2, 250.3, 0.0, 0.0, 0.0);
@@ -170,6 +171,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::float_cmp)] // the values are copied, not computed
     fn a_tool_file_without_a_name_takes_the_default_one() {
         let record = CalibrationRecord {
             method: "sensor-tcp/best".into(),

@@ -307,8 +307,7 @@ fn teach_on_sim(sc: Scenario, method: &str) -> Result<(), String> {
         crate::backend::ToolKind::Sensor,
         start,
         "teach start",
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let p = TeachParams {
         method: method.parse().unwrap_or(TeachMethod::Best),
         ..TeachParams::best(2.0)

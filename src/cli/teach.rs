@@ -32,8 +32,6 @@ use crate::geometry::Location;
 use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::sim::{SimCell, TimeMode};
 
-/// Speed of the operator's positioning move (mm/s).
-
 /// The teaching method on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum MethodArg {

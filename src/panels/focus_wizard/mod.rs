@@ -245,11 +245,11 @@ impl FocusWizardPanel {
                         );
                     }
                     (Step::Arm, ..) => {
-                        arm::arm_step(ui, cx, s, *power_w, checks, &phase, &mut todo)
+                        arm::arm_step(ui, cx, s, *power_w, checks, &phase, &mut todo);
                     }
                     (Step::Caustics, ..) => arm::caustics_step(ui, cx, s, &phase, &mut todo),
                     (Step::Result, Some(v), _) => {
-                        result::result_step(ui, cx, s, v, outcome, &mut todo)
+                        result::result_step(ui, cx, s, v, outcome, &mut todo);
                     }
                     (Step::Plots, Some(v), _) => {
                         result::plots_step(ui, &p, s, v, selected, &mut todo);

@@ -186,7 +186,7 @@ impl TcpWizardPanel {
             let clicked = frame(ui, &p, SPEC.title, &items, s, |ui| {
                 match (s, &view, report) {
                     (Step::Position, ..) => {
-                        measure::position_step(ui, cx, s, start, &phase, &mut todo)
+                        measure::position_step(ui, cx, s, start, &phase, &mut todo);
                     }
                     (Step::Center, ..) => measure::center_step(ui, cx, s, &cphase, &mut todo),
                     (Step::Measure, ..) => {
@@ -216,7 +216,7 @@ impl TcpWizardPanel {
                         );
                     }
                     (Step::Result, Some(v), _) => {
-                        result::result_step(ui, cx, s, v, outcome, &mut todo)
+                        result::result_step(ui, cx, s, v, outcome, &mut todo);
                     }
                     (Step::Verification, Some(v), _) => {
                         result::verification_step(ui, &p, s, v, &mut todo);

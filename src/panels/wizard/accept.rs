@@ -269,6 +269,7 @@ impl Acceptance {
 
     /// Accept (or the pill that says it is the cell's tool), and with
     /// `iterate` also iterate and discard; then the `next` step's button.
+    #[allow(clippy::too_many_arguments)]
     pub fn accept_row<S: WizardStep, X>(
         &self,
         ui: &mut Ui,

@@ -1,7 +1,9 @@
 //! The laser-focus calibration's drawings: the laser head over the beam
 //! analyzer, the laser-hazard sign, the caustic scan and the beam waist.
 
-use super::*;
+use super::{
+    Align2, Canvas, Color32, Palette, Pos2, Response, Sense, Shape, Stroke, Ui, Vec2, W, pos2, vec2,
+};
 
 fn caustic_half(y: f32, y0: f32, w0: f32, zr: f32) -> f32 {
     w0 * (1.0 + ((y - y0) / zr).powi(2)).sqrt()

@@ -2,7 +2,10 @@
 //! calibration plates, center on seam, the rotation being measured, the
 //! vector V from the assumed to the real TCP and the verification rotations.
 
-use super::*;
+use super::{
+    Align2, Canvas, Color32, Palette, Pos2, Response, Ui, Vec2, W, axes, oblique, plates_section,
+    pos2, rot, sensor_body, sheet_fan, vec2,
+};
 
 /// Step "position": the sensor over the butt seam of the calibration plates,
 /// xs along the seam, zs toward the plates, the laser line across the seam.
