@@ -60,7 +60,7 @@ pub const METHODS: [(FocusMethod, &str, &str); 2] = [
     ),
 ];
 
-crate::wizard_steps! {
+super::wizard::wizard_steps! {
     /// The wizard's steps.
     pub enum Step {
         /// Put the focus over the analyzer, choose, start, confirm.

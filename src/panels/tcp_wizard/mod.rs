@@ -34,7 +34,7 @@ pub const PROCEDURE: ProcedureKind = ProcedureKind::CalibrateTcp;
 /// The save dialog's purpose.
 pub const SAVE_DIALOG: &str = "tcp-wizard.save";
 
-crate::wizard_steps! {
+super::wizard::wizard_steps! {
     /// The wizard's steps.
     pub enum Step {
         /// Put the sensor over the calibration seam.

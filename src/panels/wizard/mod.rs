@@ -22,6 +22,7 @@ pub use cards::{
     run_progress, swatch, tool_grid, um_row,
 };
 pub use preflight::PreflightLine;
+pub(crate) use skeleton::wizard_steps;
 pub use skeleton::{Do, Nav, STEPS_WIDTH, Wizard, WizardStep, column, frame, step_header};
 pub use stepper::{Mark, StepItem, step_label, stepper};
 
@@ -31,7 +32,7 @@ mod tests {
     use crate::backend::procedure::ConfirmKind;
     use crate::ui::run::PhaseKey;
 
-    crate::wizard_steps! {
+    super::wizard_steps! {
         /// Three steps to test the skeleton with.
         enum Three {
             One => "First",

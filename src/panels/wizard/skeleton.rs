@@ -64,7 +64,6 @@ pub trait WizardStep: Copy + PartialEq + Debug + 'static {
 
 /// Declare a wizard's steps: the enum, its [`WizardStep`] impl and `STEPS`,
 /// the titles in order.
-#[macro_export]
 macro_rules! wizard_steps {
     ($(#[$m:meta])* $vis:vis enum $name:ident { $($(#[$vm:meta])* $v:ident => $title:literal,)+ }) => {
         $(#[$m])*
@@ -87,6 +86,8 @@ macro_rules! wizard_steps {
         pub const STEPS: [&str; [$($title,)+].len()] = [$($title,)+];
     };
 }
+
+pub(crate) use wizard_steps;
 
 /// The step shown, and the run's phase it last followed.
 #[derive(Debug)]
