@@ -11,9 +11,9 @@ use nalgebra::Vector3;
 use seampilot::backend::devices::BeamMeasurement;
 use seampilot::backend::focus::caustic::{BeamNoise, CausticPlane, ScanGeometry, fit_caustic};
 use seampilot::backend::focus::{FocusMethod, FocusParams};
-use seampilot::cli::calibrate::focus_on_sim;
 use seampilot::geometry::Location;
 use seampilot::sim::Scenario;
+use seampilot::sim::monte_carlo::focus_on_sim;
 
 fn calibrations(c: &mut Criterion) {
     let s = Scenario::paper().expect("shipped scenario");

@@ -10,8 +10,8 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use seampilot::backend::tcp::error_table::{ErrorTableParams, error_table};
 use seampilot::backend::tcp::{TcpMethod, TcpParams};
-use seampilot::cli::calibrate::tcp_on_sim;
 use seampilot::sim::Scenario;
+use seampilot::sim::monte_carlo::tcp_on_sim;
 
 fn calibrations(c: &mut Criterion) {
     let s = Scenario::paper().expect("shipped scenario");

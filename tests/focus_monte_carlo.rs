@@ -10,7 +10,7 @@ mod support {
 }
 
 use seampilot::backend::focus::{FocusMethod, FocusParams};
-use seampilot::cli::calibrate::{mc_focus, summarise};
+use seampilot::sim::monte_carlo::{mc_focus, summarise};
 
 use support::scenarios::NoisePreset;
 

@@ -11,7 +11,7 @@ mod support {
 
 use seampilot::backend::procedure::{ProcedureError, RecordingContext};
 use seampilot::backend::tcp::{TcpMethod, TcpParams, calibrate_tcp};
-use seampilot::cli::calibrate::{mc_tcp, mc_tcp_params, summarise};
+use seampilot::sim::monte_carlo::{mc_tcp, mc_tcp_params, summarise};
 
 use support::scenarios::NoisePreset;
 

@@ -25,7 +25,7 @@ use serde_json::Value;
 use seampilot::backend::procedure::RecordingContext;
 use seampilot::backend::tcp::{TcpMethod, TcpParams, calibrate_tcp};
 use seampilot::backend::{Cell, ToolKind};
-use seampilot::cli::calibrate::operator_to;
+use seampilot::sim::monte_carlo::operator_to;
 use seampilot::sim::{Scenario, SimCell, TimeMode};
 
 use support::device::SimDevice;
@@ -251,7 +251,7 @@ fn a_focus_calibration_keeps_its_configuration_where_the_way_into_a_better_one_i
     sc.analyzer.as_mut().expect("an analyzer").frame =
         seampilot::geometry::Location::trans(400.0, 350.0, -500.0, 90.0, 0.0, 0.0);
     let p = seampilot::backend::focus::FocusParams::default();
-    let r = seampilot::cli::calibrate::focus_on_sim(sc, 1, &p).unwrap_or_else(|e| panic!("{e}"));
+    let r = seampilot::sim::monte_carlo::focus_on_sim(sc, 1, &p).unwrap_or_else(|e| panic!("{e}"));
     let err = r.error_um.expect("truth");
     assert!(err.iter().all(|e| e.abs() < 20.0), "{err:?}");
 }

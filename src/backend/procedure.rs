@@ -233,6 +233,10 @@ pub enum ProcedureError {
     /// The parameters cannot work.
     #[error("invalid parameters: {0}")]
     Invalid(String),
+    /// The pre-flight check refused the plan before anything moved: no
+    /// posture reaches the pose set here (with the way out, if any).
+    #[error("{0}")]
+    NotPossibleHere(Box<crate::backend::motion::PreflightError>),
     /// Anything else, explained.
     #[error("{0}")]
     Failed(String),

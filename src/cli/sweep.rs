@@ -30,13 +30,14 @@ use clap::Args;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
-use super::calibrate::{focus_on_sim, tcp_on_sim};
 use super::common::load_scenario;
 use crate::backend::focus::FocusParams;
 use crate::backend::motion::{Chain, plan_posture};
+use crate::backend::procedure::ProcedureError;
 use crate::backend::tcp::{TcpMethod, TcpParams, preflight};
 use crate::backend::teach::{TeachMethod, TeachParams};
 use crate::geometry::Location;
+use crate::sim::monte_carlo::{SimRunError, focus_on_sim, tcp_on_sim};
 use crate::sim::scenario::{Noise, NoisePreset, StartPoses};
 use crate::sim::workpiece::SeamShape;
 use crate::sim::{Scenario, SimCell, TimeMode};
@@ -262,87 +263,111 @@ fn layout_workpiece(sc: &Scenario) -> Option<&crate::sim::workpiece::Workpiece> 
         .or_else(|| sc.workpieces.first())
 }
 
+/// How a run at one placement ended, by kind.
+#[derive(Debug)]
+enum Outcome {
+    /// The procedure finished (a teach: where the seam does).
+    Ok,
+    /// Refused before anything moved: the pre-flight check, or the
+    /// operator's positioning move to the start pose.
+    Refused(String),
+    /// A teach that stopped where the seam leaves the arm's reach.
+    EdgeOfReach(String),
+    /// Anything else: a failure part way, the one kind a sweep must not show.
+    Failed(String),
+}
+
+impl From<SimRunError> for Outcome {
+    fn from(e: SimRunError) -> Self {
+        match &e {
+            SimRunError::Positioning { .. } | SimRunError::NoStart(_) => {
+                Outcome::Refused(format!("the operator's positioning move: {e}"))
+            }
+            SimRunError::Procedure(ProcedureError::NotPossibleHere(_)) => {
+                Outcome::Refused(e.to_string())
+            }
+            _ => Outcome::Failed(e.to_string()),
+        }
+    }
+}
+
 /// Run the procedure at one placement and classify the outcome.
 fn run_one(sc: Scenario, procedure: &str, method: &str) -> (&'static str, Option<String>) {
-    let refused = |e: &str| e.contains("not possible here");
-    let result: Result<(), String> = match procedure {
+    let outcome = match procedure {
         "tcp" => {
             let p = TcpParams {
                 method: method.parse().unwrap_or(TcpMethod::Best),
                 verify: false,
                 ..TcpParams::default()
             };
-            tcp_on_sim(sc, 1, &p).map(|_| ())
+            tcp_on_sim(sc, 1, &p).map_or_else(Outcome::from, |_| Outcome::Ok)
         }
         "focus" => {
             let p = FocusParams {
                 method: method.parse().unwrap_or_default(),
                 ..FocusParams::default()
             };
-            focus_on_sim(sc, 1, &p).map(|_| ())
+            focus_on_sim(sc, 1, &p).map_or_else(Outcome::from, |_| Outcome::Ok)
         }
         _ => teach_on_sim(sc, method),
     };
-    match result {
-        Ok(()) => ("ok", None),
-        Err(e) if refused(&e) => ("refused", Some(e)),
-        Err(e) if e.starts_with(EDGE) => ("edge of reach", Some(e)),
-        Err(e) if e.starts_with("cannot move to the") => (
-            "refused",
-            Some(format!("the operator's positioning move: {e}")),
-        ),
-        Err(e) => ("failed", Some(e)),
+    match outcome {
+        Outcome::Ok => ("ok", None),
+        Outcome::Refused(e) => ("refused", Some(e)),
+        Outcome::EdgeOfReach(e) => ("edge of reach", Some(e)),
+        Outcome::Failed(e) => ("failed", Some(e)),
     }
 }
 
 /// A teach on the simulator from the seam's start; a teach that ends
 /// *Unreachable* before the seam does, or stops on a fault, failed.
-fn teach_on_sim(sc: Scenario, method: &str) -> Result<(), String> {
+fn teach_on_sim(sc: Scenario, method: &str) -> Outcome {
     let seam_mm = layout_workpiece(&sc).map_or(0.0, |w| w.arc_at(w.u_range().1));
     let sim = SimCell::new(sc, TimeMode::Virtual);
     let mut cell = sim.cell();
     let start = cell.layout.teach_start;
-    super::calibrate::operator_to(
+    if let Err(e) = crate::sim::monte_carlo::operator_to(
         &mut cell,
         crate::backend::ToolKind::Sensor,
         start,
         "teach start",
-    )
-    .map_err(|e| e.to_string())?;
+    ) {
+        return e.into();
+    }
     let p = TeachParams {
         method: method.parse().unwrap_or(TeachMethod::Best),
         ..TeachParams::best(2.0)
     };
     let mut ctx = crate::backend::procedure::RecordingContext::quiet(cell.stop.clone());
-    let r = crate::backend::teach::teach(&mut cell, &mut ctx, &p).map_err(|e| e.to_string())?;
+    let r = match crate::backend::teach::teach(&mut cell, &mut ctx, &p) {
+        Ok(r) => r,
+        Err(e) => return SimRunError::Procedure(e).into(),
+    };
     match r.ended {
         crate::backend::teach::TeachEnd::SeamLost
         | crate::backend::teach::TeachEnd::LengthLimit => {
             // Ended where the seam does (within the last few steps)?
             if r.length_mm + 10.0 >= seam_mm.min(p.max_length_mm) {
-                Ok(())
+                Outcome::Ok
             } else {
-                Err(format!(
+                Outcome::Failed(format!(
                     "ended {:.0} mm into a {seam_mm:.0} mm seam: {}",
                     r.length_mm, r.end_message
                 ))
             }
         }
-        crate::backend::teach::TeachEnd::Unreachable if beyond_reach(&sim, &r) => Err(format!(
-            "{EDGE}: the seam leaves the arm's reach {:.0} mm into {seam_mm:.0} mm (no configuration reaches it)",
-            r.length_mm
-        )),
-        other => Err(format!(
+        crate::backend::teach::TeachEnd::Unreachable if beyond_reach(&sim, &r) => {
+            Outcome::EdgeOfReach(format!(
+                "the seam leaves the arm's reach {:.0} mm into {seam_mm:.0} mm (no configuration reaches it)",
+                r.length_mm
+            ))
+        }
+        other => Outcome::Failed(format!(
             "ended {other:?} after {:.0} mm of {seam_mm:.0} mm: {}",
             r.length_mm, r.end_message
         )),
     }
 }
-
-/// How a teach that stopped where the seam leaves the arm's reach is told
-/// apart: teaching an unknown seam has no pre-flight, and stopping there
-/// with everything taught kept is its right end.
-const EDGE: &str = "edge of reach";
 
 /// Does the true seam, a few millimetres past the last taught location,
 /// lie where no configuration of the arm reaches it (the simulator's truth)?

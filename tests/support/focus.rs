@@ -4,8 +4,8 @@
 #![allow(dead_code)] // each test crate uses a part
 
 use seampilot::backend::{Cell, ToolKind};
-use seampilot::cli::calibrate::operator_to;
 use seampilot::geometry::Location;
+use seampilot::sim::monte_carlo::operator_to;
 use seampilot::sim::{NoisePreset, Scenario, SimCell, TimeMode};
 
 /// The paper scenario with another noise preset and laser tool (`truth`),

@@ -4,7 +4,7 @@
 #![allow(dead_code)] // each test crate uses a part
 
 use seampilot::backend::{Cell, ToolKind};
-use seampilot::cli::calibrate::operator_to;
+use seampilot::sim::monte_carlo::operator_to;
 use seampilot::sim::{NoisePreset, Scenario, SimCell, TimeMode};
 
 /// The shipped paper scenario with another noise preset.

@@ -41,7 +41,7 @@ use crate::files::path::PathFile;
 use crate::geometry::Location;
 use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
 use crate::ui::actions::Action;
-use crate::ui::live::RunFollower;
+use crate::ui::run::RunTracker;
 use crate::ui::theme::Status;
 use naming::journal_path;
 use recovery::Recovery;
@@ -119,7 +119,7 @@ struct Failure {
 #[derive(Debug, Default)]
 pub struct TeachPanel {
     /// The run this panel started.
-    follow: RunFollower,
+    follow: RunTracker,
     /// The locations as taught, in order.
     stops: Vec<TaughtPoint>,
     /// The latest sensor reading of the run.
@@ -180,7 +180,7 @@ impl TeachPanel {
 
     /// Take the events of the run this panel started.
     fn follow(&mut self, cx: &mut PanelContext<'_>) {
-        let Some((events, result)) = self.follow.take(cx.live, TEACH_NAME) else {
+        let Some((events, result)) = self.follow.take(cx.live) else {
             return;
         };
         for e in events {
@@ -322,7 +322,7 @@ impl TeachPanel {
         cx.act(Action::Send(Command::Start(ProcedureRequest::Teach(
             Box::new(params),
         ))));
-        self.follow.request(cx.live);
+        self.follow.request(cx.live, TEACH_NAME);
         self.stops.clear();
         self.reading = None;
         self.ended = None;
