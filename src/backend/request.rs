@@ -12,6 +12,7 @@ use super::focus::{FocusParams, FocusReport, calibrate_focus};
 use super::procedure::{ProcedureContext, ProcedureError, run_safely};
 use super::tcp::{TcpParams, TcpReport, calibrate_tcp};
 use super::teach::{ReplayParams, ReplayReport, TeachParams, TeachReport, replay, teach};
+use super::timing_cal::{TimingParams, TimingReport, calibrate_timing};
 use crate::geometry::Location;
 
 /// The frame a jog moves in.
@@ -37,6 +38,8 @@ pub enum ProcedureRequest {
     Teach(Box<TeachParams>),
     /// Replay a taught path and judge it (Fig. 6b).
     Replay(Box<ReplayParams>),
+    /// Measure the sensor's clock against the controller's (issue 14).
+    CalibrateTiming(Box<TimingParams>),
 }
 
 /// Which procedure: the typed identity a request, its events and the
@@ -53,6 +56,8 @@ pub enum ProcedureKind {
     Teach,
     /// Replay of a taught path.
     Replay,
+    /// The sensor clock's calibration.
+    CalibrateTiming,
 }
 
 impl ProcedureKind {
@@ -65,6 +70,7 @@ impl ProcedureKind {
             Self::CalibrateFocus => "laser-focus calibration",
             Self::Teach => "seam teaching",
             Self::Replay => "replay",
+            Self::CalibrateTiming => "sensor timing calibration",
         }
     }
 }
@@ -85,6 +91,7 @@ impl ProcedureRequest {
             Self::CalibrateFocus(_) => ProcedureKind::CalibrateFocus,
             Self::Teach(_) => ProcedureKind::Teach,
             Self::Replay(_) => ProcedureKind::Replay,
+            Self::CalibrateTiming(_) => ProcedureKind::CalibrateTiming,
         }
     }
 
@@ -109,6 +116,8 @@ pub enum ProcedureOutcome {
     Teach(Box<TeachReport>),
     /// Replay.
     Replay(Box<ReplayReport>),
+    /// The sensor clock's calibration.
+    Timing(Box<TimingReport>),
 }
 
 /// Run a procedure request on the cell.
@@ -136,6 +145,10 @@ pub fn run_procedure(
             .map(|r| ProcedureOutcome::Teach(Box::new(r))),
         ProcedureRequest::Replay(p) => run_safely(cell, ctx, |cell, ctx| replay(cell, ctx, p))
             .map(|r| ProcedureOutcome::Replay(Box::new(r))),
+        // It halts the cell on failure itself (run_safely inside).
+        ProcedureRequest::CalibrateTiming(p) => {
+            calibrate_timing(cell, ctx, p).map(|r| ProcedureOutcome::Timing(Box::new(r)))
+        }
     }
 }
 

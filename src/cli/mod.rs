@@ -35,6 +35,7 @@ mod sense;
 mod sim_device;
 mod sweep;
 mod teach;
+mod timing;
 
 use std::io::Write as _;
 use std::process::ExitCode;
@@ -75,6 +76,9 @@ pub enum Command {
     CalibrateTcp(calibrate::CalibrateTcpArgs),
     /// Calibrate the laser focus with the beam analyzer (fires the laser).
     CalibrateFocus(calibrate::CalibrateFocusArgs),
+    /// Measure the seam sensor's clock against the controller's by crossing
+    /// the calibration seam on the move; writes the sensor tool with it.
+    CalibrateTiming(timing::CalibrateTimingArgs),
     /// Teach the seam under the sensor (paper §4): center on it, follow it, store the path.
     Teach(teach::TeachArgs),
     /// Replay a taught path with the sensor or the laser tool and judge it (Fig. 6b).
@@ -188,6 +192,7 @@ fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Screenshots(a) => screenshots::run(&a),
         Command::ErrorTable(a) => calibrate::run_error_table(&a),
         Command::CalibrateTcp(a) => calibrate::run_calibrate_tcp(&a),
+        Command::CalibrateTiming(a) => timing::run(&a),
         Command::CalibrateFocus(a) => calibrate::run_calibrate_focus(&a),
         Command::Teach(a) => teach::run_teach(&a),
         Command::Replay(a) => teach::run_replay(&a),

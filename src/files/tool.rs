@@ -31,6 +31,39 @@ pub struct ToolFile {
     /// How it was obtained, if by a calibration.
     #[serde(default)]
     pub calibration: Option<CalibrationRecord>,
+    /// The seam sensor's clock against the controller's, if measured
+    /// (`seampilot calibrate-timing`): what teaching and replay on the move
+    /// pair readings with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<TimingRecord>,
+}
+
+/// The sensor's clock as `calibrate-timing` measured it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimingRecord {
+    /// The sensor's clock minus the controller's (ms): a reading stamped t
+    /// was taken at controller time t − offset.
+    pub offset_ms: f64,
+    /// How much faster the sensor's clock runs (ppm).
+    pub drift_ppm: f64,
+    /// 1σ of the offset (ms).
+    pub sigma_ms: f64,
+    /// When (RFC 3339, UTC).
+    pub date: String,
+    /// The cell: a scenario name or a serial port.
+    pub cell: String,
+}
+
+impl TimingRecord {
+    /// The clock it records.
+    #[must_use]
+    pub fn clock(&self) -> crate::model::timing::SensorClock {
+        crate::model::timing::SensorClock {
+            offset_ms: self.offset_ms,
+            drift_ppm: self.drift_ppm,
+        }
+    }
 }
 
 /// Where a calibrated tool came from.
@@ -102,6 +135,7 @@ impl ToolFile {
             kind,
             trans: tool.to_array(),
             calibration: None,
+            timing: None,
         }
     }
 
@@ -177,6 +211,16 @@ impl ToolFile {
                     "must name the cell (a scenario or a serial port)".into(),
                 ));
             }
+        }
+        if let Some(t) = &self.timing {
+            super::check_finite(&[t.offset_ms, t.drift_ppm, t.sigma_ms], "timing")?;
+            if t.sigma_ms < 0.0 {
+                return Err((
+                    "timing.sigma_ms".into(),
+                    format!("a standard deviation cannot be negative ({})", t.sigma_ms),
+                ));
+            }
+            super::check_rfc3339(&t.date).map_err(|m| ("timing.date".to_owned(), m))?;
         }
         Ok(())
     }

@@ -47,6 +47,8 @@ pub enum MethodArg {
     Paper,
     /// Prediction, adaptive Δ, averaging, smoothing.
     Best,
+    /// On the move: no stops, readings paired with the robot by time.
+    Move,
 }
 
 impl From<MethodArg> for TeachMethod {
@@ -54,6 +56,7 @@ impl From<MethodArg> for TeachMethod {
         match m {
             MethodArg::Paper => TeachMethod::Paper,
             MethodArg::Best => TeachMethod::Best,
+            MethodArg::Move => TeachMethod::Move,
         }
     }
 }
@@ -102,6 +105,28 @@ impl ToolOverrides {
                 .map(|a| (role, Path::new(a)))
         })
         .collect()
+    }
+
+    /// The sensor's clock: the sensor tool file's (`calibrate-timing`), the
+    /// simulator's own with `true`, `None` when the file has none or no
+    /// sensor tool is given.
+    ///
+    /// # Errors
+    /// An unreadable or invalid tool file.
+    pub(super) fn sensor_clock(
+        &self,
+        opened: &OpenedCell,
+    ) -> anyhow::Result<Option<crate::model::timing::SensorClock>> {
+        Ok(match self.sensor_tool.as_deref() {
+            None => None,
+            Some("true") => opened.sim.as_ref().map(|s| s.world().timing.sensor_clock()),
+            Some(path) => {
+                let text = read_text_limited(Path::new(path), MAX_INPUT_BYTES).map_err(|e| {
+                    anyhow!("--sensor-tool: cannot read the tool file: {e}: {path}")
+                })?;
+                ToolFile::parse(&text, path)?.timing.map(|t| t.clock())
+            }
+        })
     }
 
     /// Refuse `true` tools over serial before anything is opened.
@@ -203,6 +228,10 @@ pub struct TeachArgs {
     /// Stop after this much seam (mm).
     #[arg(long)]
     pub max_length_mm: Option<f64>,
+    /// TCP speed of the teaching moves (mm/s); on the move, the speed along
+    /// the seam (slower where the curvature asks).
+    #[arg(long)]
+    pub speed_mm_s: Option<f64>,
     /// Save the path here (`*.path.json`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -260,6 +289,7 @@ impl TeachArgs {
             max_step_mm: self.max_step_mm.unwrap_or(step),
             options: o,
             max_length_mm: self.max_length_mm.unwrap_or(base.max_length_mm),
+            speed_mm_s: self.speed_mm_s.unwrap_or(base.speed_mm_s),
             note: self.note.clone(),
             ..base
         }
@@ -434,7 +464,16 @@ pub fn run_teach(args: &TeachArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    let session = session(open(&args.cell, args.real_time)?, &args.tools, !args.json)?;
+    let opened = open(&args.cell, args.real_time)?;
+    if p.method == TeachMethod::Move {
+        match args.tools.sensor_clock(&opened)? {
+            Some(clock) => p.sensor_clock = clock,
+            None => eprintln!(
+                "warning: the sensor tool holds no clock (run calibrate-timing): readings are paired as if the sensor's clock were the controller's"
+            ),
+        }
+    }
+    let session = session(opened, &args.tools, !args.json)?;
     let r = teach_on(&session, &p, args.from_here)?;
     drop(session);
     if let Some(t) = &target {
