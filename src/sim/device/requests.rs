@@ -1,0 +1,261 @@
+//! The device's command loop: reads the PC's lines, injects the inbound
+//! faults and the scheduled disconnect, and answers each request.
+
+use std::io::{self, Read};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::line::{flip_bit, transient};
+use super::stats::bump;
+use super::{Ctl, ServeEnd};
+use crate::backend::devices::{DeviceError, Laser, MoveOrigin, MoveRequest, Robot};
+use crate::geometry::Location;
+use crate::serial::protocol::{
+    self, Frame, Incoming, InfoReply, LineReader, ReplyBody, Request, WhereReply, code, decode_line,
+};
+use crate::sim::lock;
+
+/// The [`code`] for a device error.
+pub(super) fn code_of(e: &DeviceError) -> u16 {
+    match e {
+        DeviceError::NotEnabled => code::NOT_ENABLED,
+        DeviceError::EStop => code::ESTOP,
+        DeviceError::Fault(_) => code::FAULT,
+        DeviceError::Stopped => code::STOPPED,
+        DeviceError::Unreachable(_) => code::UNREACHABLE,
+        DeviceError::Collision { .. } => code::COLLISION,
+        DeviceError::Laser(_) => code::LASER,
+        DeviceError::Refused(_) => code::BAD_ARGUMENT,
+        _ => code::INTERNAL,
+    }
+}
+
+fn err(e: &DeviceError) -> ReplyBody {
+    let message = match e {
+        DeviceError::Fault(m) | DeviceError::Laser(m) => m.clone(),
+        other => other.to_string(),
+    };
+    ReplyBody::Err {
+        code: code_of(e),
+        message,
+    }
+}
+
+fn ok(fields: String) -> ReplyBody {
+    ReplyBody::Ok(fields)
+}
+
+fn internal(e: &protocol::ProtocolError) -> ReplyBody {
+    ReplyBody::Err {
+        code: code::INTERNAL,
+        message: e.to_string(),
+    }
+}
+
+impl Ctl {
+    fn where_reply(&self) -> ReplyBody {
+        // The robot's lock is released before the motion slot is taken.
+        let state = lock(&self.robot).state();
+        match state {
+            Ok(st) => {
+                let mut status = st.status;
+                status.moving = lock(&self.motion).running.is_some();
+                WhereReply {
+                    tcp: st.tcp.decompose().to_array(),
+                    joints: st.joints,
+                    tool: st.tool.decompose().to_array(),
+                    status,
+                }
+                .encode()
+                .map_or_else(|e| internal(&e), ok)
+            }
+            Err(e) => err(&e),
+        }
+    }
+
+    /// Answer one request; `None` when the handler has replied itself.
+    fn handle(&self, seq: u16, req: Request) -> Option<ReplyBody> {
+        Some(match req {
+            Request::Hello { .. } => ok(format!(
+                "{} seampilot-sim {}",
+                protocol::PROTOCOL_VERSION,
+                protocol::clean_message(&self.sim.scenario().name).replace(' ', "_")
+            )),
+            Request::Info => {
+                let sc = self.sim.scenario();
+                let info = InfoReply {
+                    alpha_deg: sc.sensor.info.alpha_deg,
+                    rate_hz: sc.sensor.info.rate_hz,
+                    fov_y_mm: sc.sensor.info.fov_y_mm,
+                    fov_z_mm: sc.sensor.info.fov_z_mm,
+                    laser_max_w: sc.laser.max_power_w,
+                    watchdog_ms: self.cfg.watchdog_ms,
+                };
+                info.encode().map_or_else(|e| internal(&e), ok)
+            }
+            Request::Heartbeat | Request::Status => ok(protocol::encode_status(&self.status())),
+            Request::Where => self.where_reply(),
+            Request::Tool { tool } => {
+                if lock(&self.motion).running.is_some() {
+                    ReplyBody::Err {
+                        code: code::BUSY,
+                        message: "cannot change the tool during a motion".into(),
+                    }
+                } else {
+                    match lock(&self.robot).set_tool(&Location::from_array(tool)) {
+                        Ok(()) => ok(String::new()),
+                        Err(e) => err(&e),
+                    }
+                }
+            }
+            Request::Check {
+                kind,
+                target,
+                joints,
+            } => {
+                let req = MoveRequest {
+                    target: Location::from_array(target),
+                    speed_mm_s: 1.0,
+                    kind,
+                    origin: MoveOrigin::Operator,
+                    joints,
+                };
+                match lock(&self.robot).check_move(&req) {
+                    Ok(()) => ok(String::new()),
+                    Err(e) => err(&e),
+                }
+            }
+            Request::Move {
+                kind,
+                target,
+                speed_mm_s,
+                joints,
+            } => {
+                self.start_motion(
+                    seq,
+                    MoveRequest {
+                        target: Location::from_array(target),
+                        speed_mm_s,
+                        kind,
+                        origin: MoveOrigin::Operator,
+                        joints,
+                    },
+                );
+                return None;
+            }
+            Request::Last => lock(&self.motion)
+                .last
+                .encode()
+                .map_or_else(|e| internal(&e), ok),
+            Request::Stop => {
+                bump(&self.stats.stops);
+                self.halt(code::STOPPED);
+                let _ = lock(&self.robot).stop();
+                ok(String::new())
+            }
+            Request::Stream { rate_hz } => {
+                *lock(&self.stream_hz) = rate_hz.clamp(0.0, self.cfg.max_stream_hz);
+                ok(String::new())
+            }
+            Request::Arm => match lock(&self.laser).arm() {
+                Ok(()) => ok(String::new()),
+                Err(e) => err(&e),
+            },
+            Request::Fire {
+                power_w,
+                duration_s,
+            } => match lock(&self.laser).fire(power_w, duration_s) {
+                Ok(()) => ok(String::new()),
+                Err(e) => err(&e),
+            },
+            Request::LaserOff => match lock(&self.laser).off() {
+                Ok(()) => ok(String::new()),
+                Err(e) => err(&e),
+            },
+            Request::LaserState => match lock(&self.laser).state() {
+                Ok(s) => protocol::encode_laser(&s).map_or_else(|e| internal(&e), ok),
+                Err(e) => err(&e),
+            },
+        })
+    }
+}
+
+pub(super) fn command_loop(
+    ctl: &Ctl,
+    reader: Box<dyn Read + Send>,
+    shutdown: &AtomicBool,
+) -> io::Result<ServeEnd> {
+    let mut rng = ChaCha8Rng::seed_from_u64(ctl.cfg.faults.seed ^ 0x0D0D_0002);
+    let f = &ctl.cfg.faults;
+    let mut lines = LineReader::new(reader);
+    let mut commands: u64 = 0;
+    let mut disconnected = false;
+    loop {
+        if shutdown.load(Ordering::SeqCst) {
+            return Ok(ServeEnd::Shutdown);
+        }
+        let raw = match lines.read_frame() {
+            Ok(Frame::Line(raw)) => raw,
+            Ok(Frame::TooLong { .. }) => {
+                bump(&ctl.stats.bad_lines);
+                continue;
+            }
+            Ok(Frame::Eof) => return Ok(ServeEnd::Eof),
+            Err(e) if transient(&e) => continue,
+            Err(e) => return Err(e),
+        };
+        if ctl.line.dead() {
+            continue;
+        }
+        if f.drop > 0.0 && rng.random_bool(f.drop) {
+            bump(&ctl.stats.dropped_in);
+            continue;
+        }
+        let mut raw = raw;
+        if f.corrupt > 0.0 && rng.random_bool(f.corrupt) {
+            flip_bit(&mut raw, &mut rng);
+            bump(&ctl.stats.corrupted_in);
+        }
+        let Ok(body) = decode_line(&raw) else {
+            bump(&ctl.stats.bad_lines);
+            continue;
+        };
+        *lock(&ctl.last_rx) = Instant::now();
+        let reply = match Request::decode(body) {
+            Ok((seq, req)) => {
+                bump(&ctl.stats.commands);
+                commands += 1;
+                ctl.handle(seq, req).map(|b| (seq, b))
+            }
+            Err((Some(seq), e)) => {
+                bump(&ctl.stats.commands);
+                commands += 1;
+                Some((
+                    seq,
+                    ReplyBody::Err {
+                        code: code::BAD_REQUEST,
+                        message: e.to_string(),
+                    },
+                ))
+            }
+            Err((None, _)) => {
+                bump(&ctl.stats.bad_lines);
+                None
+            }
+        };
+        if let Some((seq, body)) = reply {
+            ctl.out.send(&Incoming::Reply { seq, body });
+        }
+        if !disconnected && f.disconnect_after.is_some_and(|n| commands >= n) {
+            disconnected = true;
+            bump(&ctl.stats.disconnects);
+            if ctl.cfg.hang_up {
+                return Ok(ServeEnd::HungUp);
+            }
+            *lock(&ctl.line.dead_until) = Some(Instant::now() + Duration::from_millis(f.outage_ms));
+        }
+    }
+}
