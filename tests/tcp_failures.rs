@@ -85,7 +85,7 @@ fn target_out_of_reach() {
     let e =
         calibrate_tcp(&mut cell, &mut ctx, &paper(TcpParams::default())).expect_err("out of reach");
     let text = e.to_string();
-    assert!(matches!(e, ProcedureError::Failed(_)), "{text}");
+    assert!(matches!(e, ProcedureError::NotPossibleHere(_)), "{text}");
     assert!(
         text.contains("not possible here")
             && text.contains("tilt about")
