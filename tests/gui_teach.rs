@@ -526,3 +526,40 @@ fn a_laser_replay_puts_the_true_focus_on_the_seam() {
     );
     h.get_by_label_contains("Laser focus against the true seam");
 }
+
+#[test]
+fn on_the_move_the_panel_calibrates_the_sensor_clock_then_teaches_without_stops() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut h = sine_app(dir.path(), TimeMode::Virtual);
+    click(&mut h, "On the move");
+    settle(&mut h);
+    assert!(h.state().prefs().sensor_clock.is_none());
+    h.get_by_label_contains("not calibrated");
+    click(&mut h, teach::CALIBRATE_TIMING_LABEL);
+    run_until(
+        &mut h,
+        Duration::from_mins(1),
+        "the timing calibration",
+        |a| a.prefs().sensor_clock.is_some(),
+    );
+    // The simulated sensor clock runs 7.3 ms ahead of the controller's.
+    let clock = h.state().prefs().sensor_clock.expect("calibrated");
+    let truth = h.state().live().scenario().expect("simulated").timing;
+    assert!(
+        (clock.offset_ms - truth.sensor_offset_ms).abs() < 0.5,
+        "{clock:?} against {truth:?}"
+    );
+    settle(&mut h);
+    move_and_start(&mut h);
+    run_until(&mut h, Duration::from_mins(1), "the teach to end", |a| {
+        a.panels().teach.report().is_some() || a.panels().teach.error().is_some()
+    });
+    h.step();
+    let t = &h.state().panels().teach;
+    assert_eq!(t.error(), None);
+    let r = t.report().expect("a report");
+    assert_eq!(r.method, seampilot::backend::teach::TeachMethod::Move);
+    assert!(r.length_mm > 150.0, "{} mm", r.length_mm);
+    let acc = r.accuracy.as_ref().expect("simulator truth");
+    assert!(acc.rms_um < 15.0, "{:.1} µm RMS on the move", acc.rms_um);
+}

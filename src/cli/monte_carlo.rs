@@ -14,6 +14,18 @@ pub enum McProcedure {
     Teach,
 }
 
+/// The sensor clock of a Monte Carlo teach on the move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum McClock {
+    /// The simulator's own clock.
+    True,
+    /// Measured by the timing calibration on each run's cell.
+    Calibrated,
+    /// No calibration: the sensor's clock taken as the controller's.
+    None,
+}
+
 /// Arguments of `seampilot monte-carlo`.
 #[derive(Debug, Clone, Args)]
 pub struct McArgs {
@@ -35,6 +47,15 @@ pub struct McArgs {
     /// Teaching step Δ (mm), for `--procedure teach`.
     #[arg(long)]
     pub step_mm: Option<f64>,
+    /// Teaching speed (mm/s), for `--procedure teach` (on the move: along the seam).
+    #[arg(long)]
+    pub speed_mm_s: Option<f64>,
+    /// On the move, the sensor clock the readings are paired with: `true`
+    /// (the simulated one, as if calibrated perfectly), `calibrated` (what
+    /// `calibrate-timing` measures on the run's own cell first), `none`
+    /// (the clocks taken as one).
+    #[arg(long, value_enum, default_value = "calibrated")]
+    pub clock: McClock,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,

@@ -88,6 +88,11 @@ pub struct Preferences {
     pub teach_method: TeachMethod,
     /// Teach panel: the step Δ (mm).
     pub teach_step_mm: f64,
+    /// Teaching on the move: the speed along the seam (mm/s).
+    pub teach_speed_mm_s: f64,
+    /// The sensor's clock against the controller's, as last calibrated
+    /// (teaching on the move pairs its readings with it); `None`: not yet.
+    pub sensor_clock: Option<crate::model::timing::SensorClock>,
     /// Where taught paths (and the journals of running teaches) are saved;
     /// `None`: `paths` in seampilot's data folder (on Linux
     /// `~/.local/share/seampilot/paths`), else `seampilot-paths` here.
@@ -115,6 +120,8 @@ impl Default for Preferences {
             speed_mm_s: 50.0,
             teach_method: TeachMethod::Best,
             teach_step_mm: 1.0,
+            teach_speed_mm_s: 50.0,
+            sensor_clock: None,
             paths_dir: None,
             replay_tool: ToolKind::Sensor,
         }

@@ -5,10 +5,13 @@ use anyhow::{Context, anyhow, bail};
 use serde_json::{Value, json};
 
 use super::super::common::{OpenedCell, load_scenario};
-use super::super::monte_carlo::McArgs;
+use super::super::monte_carlo::{McArgs, McClock};
 use super::{teach_once, tool_from};
 use crate::backend::cell::ToolKind;
+use crate::backend::procedure::RecordingContext;
 use crate::backend::teach::{TeachEnd, TeachMethod, TeachParams};
+use crate::backend::timing_cal::{TimingParams, calibrate_timing};
+use crate::model::timing::SensorClock;
 use crate::sim::{SimCell, TimeMode};
 
 /// One Monte Carlo run's numbers.
@@ -23,15 +26,38 @@ struct McRun {
     ended: TeachEnd,
 }
 
+/// The clock a run on the move pairs its readings with.
+fn sensor_clock(opened: &mut OpenedCell, clock: McClock) -> anyhow::Result<SensorClock> {
+    Ok(match clock {
+        McClock::True => opened
+            .sim
+            .as_ref()
+            .map_or(SensorClock::SAME, |s| s.world().timing.sensor_clock()),
+        McClock::None => SensorClock::SAME,
+        McClock::Calibrated => {
+            let cell = &mut opened.cell;
+            let start = cell.layout.calibration_start.ok_or_else(|| {
+                anyhow!("the scenario has no calibration seam to time the sensor on")
+            })?;
+            crate::backend::motion::position_tool(cell, ToolKind::Sensor, start)
+                .map_err(|e| anyhow!("cannot put the sensor over the calibration seam: {e}"))?;
+            let mut ctx = RecordingContext::quiet(cell.stop.clone());
+            calibrate_timing(cell, &mut ctx, &TimingParams::default())?.clock
+        }
+    })
+}
+
 /// `monte-carlo --procedure teach`: seeded teaches with the simulator's true
 /// sensor tool (the teaching error alone, not the tool's), error of the
 /// final path against the true seam.
 pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
     let method: TeachMethod = args.method.parse().map_err(|e: String| anyhow!(e))?;
     let step = args.step_mm.unwrap_or(1.0);
+    let base = TeachParams::best(step);
     let p = TeachParams {
         method,
-        ..TeachParams::best(step)
+        speed_mm_s: args.speed_mm_s.unwrap_or(base.speed_mm_s),
+        ..base
     };
     p.validate()?;
     if args.runs == 0 {
@@ -51,6 +77,11 @@ pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
             sim: Some(sim),
         };
         opened.cell.tools.sensor = tool_from("true", &opened.cell, ToolKind::Sensor)?;
+        let mut p = p.clone();
+        if method == TeachMethod::Move {
+            p.sensor_clock =
+                sensor_clock(&mut opened, args.clock).with_context(|| format!("run {i}"))?;
+        }
         let r = teach_once(&mut opened, &p).with_context(|| format!("run {i}"))?;
         let a = r
             .accuracy
@@ -117,8 +148,10 @@ pub fn monte_carlo_teach(args: &McArgs) -> anyhow::Result<()> {
         "procedure": "teach",
         "scenario": args.scenario,
         "method": method.name(),
-        "options": if method == TeachMethod::Best { p.options.labels() } else { Vec::new() },
+        "options": if method.has_options() { p.options.labels() } else { Vec::new() },
         "step_mm": step,
+        "speed_mm_s": p.speed_mm_s,
+        "clock": (method == TeachMethod::Move).then_some(args.clock),
         "sensor_tool": "true",
         "runs": runs.len(),
         "rms_um": rms_um,

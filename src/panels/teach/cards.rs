@@ -56,8 +56,29 @@ impl TeachPanel {
                                 TeachMethod::Paper,
                                 "Paper",
                             );
+                            ui.selectable_value(
+                                &mut cx.prefs.teach_method,
+                                TeachMethod::Move,
+                                "On the move",
+                            );
                         });
                         ui.end_row();
+                        if cx.prefs.teach_method == TeachMethod::Move {
+                            let label = muted(ui, &p, "Speed");
+                            ui.add(
+                                DragValue::new(&mut cx.prefs.teach_speed_mm_s)
+                                    .range(5.0..=100.0)
+                                    .speed(1.0)
+                                    .fixed_decimals(0)
+                                    .suffix(" mm/s"),
+                            )
+                            .labelled_by(label.id)
+                            .on_hover_text(
+                                "The speed along the seam; the robot slows where the seam curves",
+                            );
+                            ui.end_row();
+                            self.timing.row(ui, cx);
+                        }
                         let label = muted(ui, &p, "Step Δ");
                         ui.add(
                             DragValue::new(&mut cx.prefs.teach_step_mm)

@@ -25,6 +25,8 @@ mod cards;
 mod naming;
 mod recovery;
 mod scene;
+mod timing;
+pub use timing::CALIBRATE_TIMING_LABEL;
 
 use std::path::{Path, PathBuf};
 
@@ -120,6 +122,8 @@ struct Failure {
 pub struct TeachPanel {
     /// The run this panel started.
     follow: RunTracker,
+    /// The sensor clock's calibration, for teaching on the move.
+    timing: timing::TimingStep,
     /// The locations as taught, in order.
     stops: Vec<TaughtPoint>,
     /// The latest sensor reading of the run.
@@ -246,6 +250,7 @@ impl TeachPanel {
     /// Draw the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
         self.follow(cx);
+        self.timing.follow(cx);
         let folder = cx.prefs.paths_folder();
         if !self.recovery.scanned(&folder) && !cx.live.busy() {
             let exclude = self.exclusions();
@@ -307,8 +312,17 @@ impl TeachPanel {
         let mut params = match cx.prefs.teach_method {
             TeachMethod::Paper => TeachParams::paper(step),
             TeachMethod::Best => TeachParams::best(step),
-            TeachMethod::Move => TeachParams::on_the_move(cx.prefs.speed_mm_s, step),
+            TeachMethod::Move => TeachParams {
+                sensor_clock: cx.prefs.sensor_clock.unwrap_or_default(),
+                ..TeachParams::on_the_move(cx.prefs.teach_speed_mm_s, step)
+            },
         };
+        if params.method == TeachMethod::Move && cx.prefs.sensor_clock.is_none() {
+            cx.act(Action::Note(
+                Level::Warning,
+                "teaching on the move with the sensor's clock not calibrated: readings are paired as if it were the controller's".to_owned(),
+            ));
+        }
         params.journal = Some(journal.clone());
         "taught in the seampilot GUI".clone_into(&mut params.note);
         cx.act(Action::Note(
