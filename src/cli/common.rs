@@ -215,6 +215,26 @@ impl Session {
         first_error.map_or(Ok(()), |e| Err(anyhow::anyhow!(e)))
     }
 
+    /// Where a procedure starts: with `from_here`, where the operator has
+    /// jogged the robot (only the tool of `kind` made active); else `kind`'s
+    /// TCP at the cell's start pose for it, `target` ("the {what}").
+    pub fn position_for(
+        &self,
+        kind: crate::backend::ToolKind,
+        target: Option<crate::geometry::Location>,
+        what: &str,
+        from_here: bool,
+    ) -> anyhow::Result<()> {
+        if from_here {
+            return self.command(vec![crate::runtime::Command::SelectTool(kind)]);
+        }
+        self.operator_to(
+            kind,
+            target,
+            &format!("{what} (or start --from-here, where the robot is)"),
+        )
+    }
+
     /// Move as an operator would: make `kind` the active tool and joint-move
     /// its TCP to `target`.
     pub fn operator_to(

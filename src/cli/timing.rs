@@ -101,15 +101,12 @@ pub fn run(a: &CalibrateTimingArgs) -> anyhow::Result<()> {
             tool,
         }])?;
     }
-    if a.from_here {
-        session.command(vec![Command::SelectTool(ToolKind::Sensor)])?;
-    } else {
-        session.operator_to(
-            ToolKind::Sensor,
-            session.layout.calibration_start,
-            "calibration start pose (or start --from-here, where the robot is)",
-        )?;
-    }
+    session.position_for(
+        ToolKind::Sensor,
+        session.layout.calibration_start,
+        "calibration start pose",
+        a.from_here,
+    )?;
     let (result, _) = session.run(ProcedureRequest::CalibrateTiming(Box::new(params)))?;
     let report = match result {
         Ok(ProcedureOutcome::Timing(r)) => r,

@@ -8,8 +8,6 @@
 //! Monte Carlo arms run the headless calibrations of
 //! [`crate::sim::monte_carlo`] and print their summary.
 
-use std::fmt::Write as _;
-
 use anyhow::{Context, anyhow};
 use clap::Args;
 use serde_json::json;
@@ -17,10 +15,10 @@ use serde_json::json;
 use super::common::{CellArgs, load_scenario};
 use super::monte_carlo::McArgs;
 use crate::backend::ToolKind;
-use crate::backend::focus::{FocusMethod, FocusParams, FocusReport};
+use crate::backend::focus::{FocusMethod, FocusParams};
 use crate::backend::procedure::ProcedureError;
 use crate::backend::tcp::error_table::{ErrorModel, ErrorTableParams, error_table};
-use crate::backend::tcp::{TcpMethod, TcpParams, TcpReport};
+use crate::backend::tcp::{TcpMethod, TcpParams};
 use crate::cli::common::{Answer, Session};
 use crate::files::input::{MAX_INPUT_BYTES, read_text_limited};
 use crate::files::output::OutputTarget;
@@ -28,6 +26,9 @@ use crate::files::tool::CalibrationRecord;
 use crate::geometry::Location;
 use crate::runtime::{Command, ProcedureOutcome, ProcedureRequest};
 use crate::sim::monte_carlo::{McSummary, mc_focus, mc_tcp, mc_tcp_params, summarise};
+
+mod text;
+pub use text::{focus_text, tcp_text};
 
 /// Arguments of `seampilot error-table`.
 #[derive(Debug, Clone, Args)]
@@ -227,15 +228,12 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
     let p = a.params()?;
     let target = output_target(a.out.as_deref(), a.force, &a.cell, a.params.as_deref())?;
     let session = Session::start(a.cell.open()?, Answer::Yes, !a.json)?;
-    if a.from_here {
-        session.command(vec![Command::SelectTool(ToolKind::Sensor)])?;
-    } else {
-        session.operator_to(
-            ToolKind::Sensor,
-            session.layout.calibration_start,
-            "calibration start pose (or start --from-here, where the robot is)",
-        )?;
-    }
+    session.position_for(
+        ToolKind::Sensor,
+        session.layout.calibration_start,
+        "calibration start pose",
+        a.from_here,
+    )?;
     let (result, events) = session.run(ProcedureRequest::CalibrateTcp(Box::new(p)))?;
     let report = match result {
         Ok(ProcedureOutcome::Tcp(r)) => r,
@@ -311,145 +309,6 @@ fn procedure_failed(
         Some(l) if matches!(e, ProcedureError::NoConvergence { .. }) => anyhow!("{e}\n{l}"),
         _ => anyhow!("{e}"),
     }
-}
-
-fn fmt6(a: &[f64; 6]) -> String {
-    Location::from_array(*a).to_string()
-}
-
-fn fmt3(a: &[f64; 3], digits: usize) -> String {
-    format!("({:.d$}, {:.d$}, {:.d$})", a[0], a[1], a[2], d = digits)
-}
-
-/// The cell in a report's title: the scenario, or the port.
-fn cell_text(mode: &crate::backend::CellMode) -> String {
-    match mode {
-        crate::backend::CellMode::Simulator { scenario } => {
-            format!("simulator, scenario {scenario}")
-        }
-        crate::backend::CellMode::Hardware { port } => format!("cell on {port}"),
-    }
-}
-
-/// A report's tool rows: assumed, calibrated and (simulator) true.
-fn tool_rows(s: &mut String, assumed: &[f64; 6], calibrated: &[f64; 6], truth: Option<&[f64; 6]>) {
-    let _ = writeln!(s, "    assumed     {}", fmt6(assumed));
-    let _ = writeln!(s, "    calibrated  {}", fmt6(calibrated));
-    if let Some(t) = truth {
-        let _ = writeln!(s, "    true        {}", fmt6(t));
-    }
-}
-
-/// The log-book report of a sensor TCP calibration.
-#[must_use]
-pub fn tcp_text(r: &TcpReport, mode: &crate::backend::CellMode) -> String {
-    let mut s = String::new();
-    let cell = cell_text(mode);
-    let _ = writeln!(
-        s,
-        "Sensor TCP calibration — {} method — {cell}",
-        r.method.name()
-    );
-    let _ = writeln!(s, "  tool (x y z yaw pitch roll, mm/deg)");
-    tool_rows(
-        &mut s,
-        &r.assumed_tool,
-        &r.calibrated_tool,
-        r.true_tool.as_ref(),
-    );
-    let _ = writeln!(
-        s,
-        "  correction V       {} µm (tool axes)",
-        fmt3(&r.correction_um, 1)
-    );
-    let _ = writeln!(
-        s,
-        "  predicted 1σ       {} µm",
-        fmt3(&r.predicted_sigma_um, 1)
-    );
-    if let Some(e) = &r.error_um {
-        let _ = writeln!(s, "  error vs truth     {} µm (flange axes)", fmt3(e, 1));
-    }
-    if let Some(pd) = &r.paper {
-        let picks: Vec<String> = pd
-            .choice
-            .iter()
-            .map(|c| {
-                format!(
-                    "V{} from {}A {}",
-                    c.component.name(),
-                    c.axis.name(),
-                    c.method.name()
-                )
-            })
-            .collect();
-        let _ = writeln!(s, "  choice (eq. 7)     {}", picks.join(", "));
-    }
-    for h in &r.iterations {
-        let _ = writeln!(
-            s,
-            "  iteration {}        V = {} µm  (σ {})",
-            h.index,
-            fmt3(&h.v_um, 1),
-            fmt3(&h.sigma_um, 1)
-        );
-    }
-    if let Some(b) = &r.best {
-        let _ = writeln!(
-            s,
-            "  poses              {} used of {} planned ({} of {} candidates reachable), χ² = {:.1} / {} dof",
-            b.estimate.poses_used,
-            b.observations.len(),
-            b.plan.reachable,
-            b.plan.candidates,
-            b.estimate.chi2,
-            b.estimate.dof
-        );
-        for f in &b.estimate.flagged {
-            let _ = writeln!(
-                s,
-                "  flagged            pose {} (χ² {:.1}, residual ys {:.0} µm, zs {:.0} µm)",
-                f.index + 1,
-                f.chi2,
-                f.residual_um[0],
-                f.residual_um[1]
-            );
-        }
-        let _ = writeln!(
-            s,
-            "  seam               offset y0 {:.3} mm, z0 {:.3} mm, slopes {:.5}, {:.5}",
-            b.estimate.seam_offset_mm[0],
-            b.estimate.seam_offset_mm[1],
-            b.estimate.seam_slope[0],
-            b.estimate.seam_slope[1]
-        );
-    }
-    let _ = writeln!(
-        s,
-        "  robot              {} moves, {} readings, {:.1} s",
-        r.moves, r.readings, r.robot_time_s
-    );
-    match &r.verification {
-        Some(v) => {
-            let _ = writeln!(
-                s,
-                "  verification       {} — max |xs|, |ys|, |zs| = {} µm, band ±{:.0} µm, {} samples{}",
-                if v.pass { "PASS" } else { "FAIL" },
-                fmt3(&v.max_abs_um, 0),
-                v.band_um,
-                v.samples.len(),
-                if v.skipped.is_empty() {
-                    String::new()
-                } else {
-                    format!(", {} angles out of reach", v.skipped.len())
-                }
-            );
-        }
-        None => {
-            let _ = writeln!(s, "  verification       not run");
-        }
-    }
-    s
 }
 
 /// Print a Monte Carlo summary.
@@ -593,15 +452,12 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
             tool: Location::from_array(calibrated),
         }])?;
     }
-    if a.from_here {
-        session.command(vec![Command::SelectTool(ToolKind::Laser)])?;
-    } else {
-        session.operator_to(
-            ToolKind::Laser,
-            session.layout.focus_start,
-            "focus start pose (or start --from-here, where the robot is)",
-        )?;
-    }
+    session.position_for(
+        ToolKind::Laser,
+        session.layout.focus_start,
+        "focus start pose",
+        a.from_here,
+    )?;
     let (result, events) = session.run(ProcedureRequest::CalibrateFocus(Box::new(p)))?;
     let report = match result {
         Ok(ProcedureOutcome::Focus(r)) => r,
@@ -627,93 +483,6 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// The log-book report of a laser-focus calibration.
-#[must_use]
-pub fn focus_text(
-    r: &FocusReport,
-    mode: &crate::backend::CellMode,
-    sensor_calibrated: bool,
-) -> String {
-    let mut s = String::new();
-    let cell = cell_text(mode);
-    let _ = writeln!(
-        s,
-        "Laser-focus calibration — {} method — {cell}",
-        r.method.name()
-    );
-    let _ = writeln!(s, "  laser tool (x y z yaw pitch roll, mm/deg)");
-    tool_rows(
-        &mut s,
-        &r.assumed_tool,
-        &r.calibrated_tool,
-        r.true_tool.as_ref(),
-    );
-    let _ = writeln!(
-        s,
-        "  correction V       {} µm (tool axes; z along the beam)",
-        fmt3(&r.correction_um, 1)
-    );
-    let _ = writeln!(
-        s,
-        "  predicted 1σ       {} µm",
-        fmt3(&r.predicted_sigma_um, 1)
-    );
-    if let Some(e) = &r.error_um {
-        let _ = writeln!(s, "  error vs truth     {} µm (flange axes)", fmt3(e, 1));
-    }
-    let c = &r.caustic;
-    let _ = writeln!(
-        s,
-        "  beam               d0 {:.1} µm, zR {:.3} mm, Θ {:.1} mrad, M² {:.2}",
-        c.d0_um, c.rayleigh_mm, c.theta_mrad, c.m2
-    );
-    for k in &r.caustics {
-        let _ = writeln!(
-            s,
-            "  caustic {:<11}z0 {:.4} mm ± {:.1} µm, d0 {:.1} µm, centroid ({:.3}, {:.3}) mm, {} planes ({} within zR)",
-            k.orientation,
-            k.fit.z0_mm,
-            k.fit.s0_sigma_um,
-            k.fit.d0_um,
-            k.centroid_mm[0],
-            k.centroid_mm[1],
-            k.fit.planes,
-            k.fit.within_rayleigh
-        );
-    }
-    for h in &r.iterations {
-        let _ = writeln!(
-            s,
-            "  iteration {}        V = {} µm  (σ {})",
-            h.index,
-            fmt3(&h.v_um, 1),
-            fmt3(&h.sigma_um, 1)
-        );
-    }
-    for k in &r.skipped {
-        let _ = writeln!(s, "  left out           {k} (out of reach)");
-    }
-    let _ = writeln!(
-        s,
-        "  sensor → focus     {} ({} sensor tool)",
-        fmt6(&r.sensor_to_laser),
-        if sensor_calibrated {
-            "calibrated"
-        } else {
-            "table's"
-        }
-    );
-    if let Some(t) = &r.true_sensor_to_laser {
-        let _ = writeln!(s, "    true             {}", fmt6(t));
-    }
-    let _ = writeln!(
-        s,
-        "  robot              {} moves, {:.1} s; laser {} pulses, {:.1} s on",
-        r.moves, r.robot_time_s, r.pulses, r.laser_on_s
-    );
-    s
 }
 
 /// `monte-carlo --procedure focus`.
