@@ -83,3 +83,47 @@ fn with_the_papers_noise_the_targets_hold_on_the_move_and_a_wrong_clock_shows() 
     );
     assert!(a.max_um > 80.0, "{a:?}");
 }
+
+#[test]
+fn a_path_taught_on_the_move_replays_on_the_move_to_a_pass_with_every_reading_judged() {
+    use seampilot::backend::ToolKind;
+    use seampilot::backend::procedure::RecordingContext;
+    use seampilot::backend::teach::{ReplayParams, replay};
+    let mut rig = rig(shipped("sine", NoisePreset::Paper, 3));
+    let clock = rig.sim.world().timing.sensor_clock();
+    let taught = rig
+        .teach(&TeachParams {
+            sensor_clock: clock,
+            ..TeachParams::on_the_move(50.0, 1.0)
+        })
+        .0;
+    let n = taught.path.points.len();
+    let p = ReplayParams {
+        on_the_move: true,
+        sensor_clock: clock,
+        speed_mm_s: 50.0,
+        ..ReplayParams::for_path(&taught.path, ToolKind::Sensor)
+    };
+    // The operator puts the sensor at the path's start, as before any replay.
+    seampilot::backend::motion::position_tool(&mut rig.cell, ToolKind::Sensor, p.locations[0])
+        .expect("the path's start");
+    let mut ctx = RecordingContext::quiet(rig.cell.stop.clone());
+    let r = replay(&mut rig.cell, &mut ctx, &p).expect("replayed");
+    assert!(r.pass, "{}", r.verdict);
+    assert!(r.completed && r.visited == n, "{} of {n}", r.visited);
+    // Four readings a millimetre at 50 mm/s, against one a location stopping.
+    assert!(
+        r.readings.len() > 3 * n,
+        "{} readings for {n} locations",
+        r.readings.len()
+    );
+    assert!(r.robot_time_s < 10.0, "{:.1} s", r.robot_time_s);
+    eprintln!(
+        "replay on the move: {} readings, RMS ys {:.0} µm, zs {:.0} µm (bound {:.0}), {:.1} s",
+        r.readings.len(),
+        r.rms_ys_um,
+        r.rms_zs_um,
+        r.bounds.rms_um,
+        r.robot_time_s
+    );
+}

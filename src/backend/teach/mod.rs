@@ -31,6 +31,7 @@ pub mod journal;
 pub mod moving;
 pub mod predict;
 pub mod replay;
+pub mod replay_move;
 pub mod session;
 pub mod smooth;
 pub mod steps;

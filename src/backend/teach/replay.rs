@@ -123,6 +123,11 @@ pub struct ReplayParams {
     pub approach_mm: f64,
     /// Laser tool with the simulator's truth: the RMS focus-to-seam distance allowed (µm).
     pub focus_tolerance_um: f64,
+    /// Sensor tool: follow the path without stopping at `speed_mm_s`, every
+    /// 200 Hz reading judged where the robot was (issue 14).
+    pub on_the_move: bool,
+    /// The sensor's clock against the controller's, for `on_the_move`.
+    pub sensor_clock: crate::model::timing::SensorClock,
 }
 
 impl Default for ReplayParams {
@@ -136,6 +141,8 @@ impl Default for ReplayParams {
             criterion: ReplayCriterion::default(),
             approach_mm: 10.0,
             focus_tolerance_um: 100.0,
+            on_the_move: false,
+            sensor_clock: crate::model::timing::SensorClock::SAME,
         }
     }
 }
@@ -278,6 +285,11 @@ pub fn replay(
             p.samples
         )));
     }
+    if p.on_the_move && p.tool != ToolKind::Sensor {
+        return Err(ProcedureError::Invalid(
+            "replay on the move reads the seam sensor: replay the sensor tool".into(),
+        ));
+    }
     let t0 = cell.now_s();
     let arcs: Vec<f64> = if p.arcs_mm.len() == p.locations.len() {
         p.arcs_mm.clone()
@@ -380,7 +392,18 @@ pub fn replay(
     let mut focus = Vec::new();
     let mut early: Option<String> = None;
     let provisional = p.criterion.bounds(p.samples, p.locations.len());
-    for (i, loc) in p.locations.iter().enumerate() {
+    if p.on_the_move {
+        let (r, e) = super::replay_move::follow(cell, ctx, p, &arcs, &provisional)?;
+        readings = r;
+        early = e;
+        moves += 1;
+    }
+    let stops = if p.on_the_move {
+        &[][..]
+    } else {
+        &p.locations[..]
+    };
+    for (i, loc) in stops.iter().enumerate() {
         if let Err(e) = ctx.checkpoint() {
             early = Some(format!("{e} before location {i}"));
             break;
@@ -485,7 +508,12 @@ pub fn replay(
     if early.is_some() {
         let _ = cell.robot.stop();
     }
-    let visited = readings.len().max(focus.len());
+    let visited = if p.on_the_move {
+        // Every reading on the move, but the locations passed are what was visited.
+        readings.last().map_or(0, |r| r.index + 1)
+    } else {
+        readings.len().max(focus.len())
+    };
     let completed = early.is_none();
     let valid: Vec<&ReplayReading> = readings.iter().filter(|r| r.valid).collect();
     let bounds = p.criterion.bounds(p.samples, valid.len());

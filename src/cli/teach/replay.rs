@@ -37,6 +37,11 @@ pub struct ReplayArgs {
     /// deliberately wrong path, to see the verification fail.
     #[arg(long, value_name = "DX,DY,DZ", allow_hyphen_values = true)]
     pub offset_mm: Option<String>,
+    /// Follow the path without stopping at this speed (mm/s), every 200 Hz
+    /// reading judged where the robot was (sensor tool; the clock of
+    /// `--sensor-tool`, the simulator's with `true`).
+    #[arg(long, value_name = "MM_S")]
+    pub on_the_move: Option<f64>,
     /// Print `{"readings":[..],"max_abs_ys_um","max_abs_zs_um","pass",..}`.
     #[arg(long)]
     pub json: bool,
@@ -57,7 +62,17 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
         path = path.offset(dx, dy, dz);
     }
     args.tools.check(&args.cell)?;
-    let session = session(open(&args.cell, None)?, &args.tools, !args.json)?;
+    let opened = open(&args.cell, None)?;
+    let clock = match args.on_the_move {
+        Some(_) => args.tools.sensor_clock(&opened)?,
+        None => None,
+    };
+    if args.on_the_move.is_some() && clock.is_none() {
+        eprintln!(
+            "seampilot: warning: the sensor tool holds no clock (run calibrate-timing): readings are paired as if the sensor's clock were the controller's"
+        );
+    }
+    let session = session(opened, &args.tools, !args.json)?;
     let kind: ToolKind = args.tool.into();
     let taught_with = path.tool_location();
     if kind == ToolKind::Sensor && !taught_with.approx_eq(&session.tools.sensor, 1e-6, 1e-9) {
@@ -68,6 +83,11 @@ pub fn run_replay(args: &ReplayArgs) -> anyhow::Result<()> {
     }
     let mut p = ReplayParams::for_path(&path, kind);
     p.samples = args.samples;
+    if let Some(v) = args.on_the_move {
+        p.on_the_move = true;
+        p.speed_mm_s = v;
+        p.sensor_clock = clock.unwrap_or_default();
+    }
     let first = *p
         .locations
         .first()
