@@ -225,3 +225,52 @@ impl ToolFile {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_timing(timing: &str) -> String {
+        format!(
+            r#"{{"schema":"seampilot.tool","version":1,"name":"sensor","kind":"sensor",
+            "trans":[0.8,-0.5,251.2,0,0,0],"timing":{timing}}}"#
+        )
+    }
+
+    #[test]
+    fn a_sensor_clock_round_trips_and_a_bad_one_is_named_by_its_field() {
+        let good = with_timing(
+            r#"{"offset_ms":7.24,"drift_ppm":53.1,"sigma_ms":0.12,"date":"2026-12-16T19:17:54Z","cell":"paper"}"#,
+        );
+        let t = ToolFile::parse(&good, "good.tool.json").expect("valid");
+        let clock = t.timing.as_ref().expect("timing").clock();
+        assert!((clock.offset_ms - 7.24).abs() < 1e-12 && (clock.drift_ppm - 53.1).abs() < 1e-12);
+        let back =
+            ToolFile::parse(&serde_json::to_string(&t).expect("json"), "back").expect("valid");
+        assert_eq!(back, t);
+        // Without a clock the file is written as before (no "timing" key).
+        let plain = ToolFile::new("sensor", Some(ToolKind::Sensor), &Location::identity());
+        assert!(
+            !serde_json::to_string(&plain)
+                .expect("json")
+                .contains("timing")
+        );
+        for (timing, field) in [
+            (
+                r#"{"offset_ms":7.2,"drift_ppm":0,"sigma_ms":-0.1,"date":"2026-12-16T19:17:54Z","cell":"paper"}"#,
+                "timing.sigma_ms",
+            ),
+            (
+                r#"{"offset_ms":7.2,"drift_ppm":0,"sigma_ms":0.1,"date":"yesterday","cell":"paper"}"#,
+                "timing.date",
+            ),
+            (
+                r#"{"offset_ms":7.2,"drift_ppm":0,"sigma_ms":0.1,"date":"2026-12-16T19:17:54Z","cell":"paper","skew":1}"#,
+                "skew",
+            ),
+        ] {
+            let e = ToolFile::parse(&with_timing(timing), "bad.tool.json").expect_err(field);
+            assert!(e.to_string().contains(field), "{field}: {e}");
+        }
+    }
+}
