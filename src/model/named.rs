@@ -16,7 +16,7 @@ pub fn one_of(names: &[&str]) -> String {
 
 /// Declare an enum whose variants an operator names:
 ///
-/// ```ignore
+/// ```text
 /// named_enum! {
 ///     /// Which method.
 ///     #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -505,8 +505,12 @@ pub fn replay(
             }
         }
     }
-    if early.is_some() {
-        let _ = cell.robot.stop();
+    if early.is_some()
+        && let Err(e) = cell.robot.stop()
+    {
+        ctx.emit(ProcedureEvent::Log {
+            message: format!("stopping the robot after the replay ended early: {e}"),
+        });
     }
     let visited = if p.on_the_move {
         // Every reading on the move, but the locations passed are what was visited.
