@@ -562,4 +562,13 @@ fn on_the_move_the_panel_calibrates_the_sensor_clock_then_teaches_without_stops(
     assert!(r.length_mm > 150.0, "{} mm", r.length_mm);
     let acc = r.accuracy.as_ref().expect("simulator truth");
     assert!(acc.rms_um < 15.0, "{:.1} µm RMS on the move", acc.rms_um);
+    // The report says what it went at and what it paired with.
+    let m = r.on_the_move.as_ref().expect("a teach on the move");
+    assert_eq!(m.sensor_clock, clock);
+    assert!(
+        m.speed_profile
+            .first()
+            .is_some_and(|s| (s.1 - 50.0).abs() < 1e-9)
+    );
+    assert!(m.position_reports > 100, "{} reports", m.position_reports);
 }

@@ -52,6 +52,14 @@ fn on_the_move_the_sine_plate_is_taught_without_stops_and_follows_the_seam() {
         best.robot_time_s
     );
     assert!(r.moves < 20, "{} moves", r.moves);
+    let m = r.on_the_move.as_ref().expect("the move summary");
+    assert!(
+        m.speed_profile.iter().all(|s| s.1 > 0.0 && s.1 <= 50.0),
+        "{:?}",
+        m.speed_profile
+    );
+    // 16 ms reports over the 4.8 s teach.
+    assert!(m.position_reports > 250, "{} reports", m.position_reports);
     eprintln!(
         "sine, exact: {:.1} mm in {:.2} s on the move ({:.1} µm RMS, {:.1} µm max), best {:.1} s",
         r.length_mm, r.robot_time_s, a.rms_um, a.max_um, best.robot_time_s

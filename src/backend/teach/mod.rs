@@ -381,6 +381,8 @@ pub struct TeachReport {
     pub raw_accuracy: Option<PathAccuracy>,
     /// The journal written, if any.
     pub journal: Option<PathBuf>,
+    /// On the move: the speed profile, the sensor clock, the reports.
+    pub on_the_move: Option<moving::MoveSummary>,
 }
 
 impl TeachReport {
@@ -488,6 +490,7 @@ pub fn teach(
         taught,
         moves,
         readings,
+        on_the_move,
         ..
     } = s;
     if p.method.has_options() && p.options.smooth {
@@ -547,6 +550,7 @@ pub fn teach(
         accuracy,
         raw_accuracy,
         journal: p.journal.clone(),
+        on_the_move,
     })
 }
 

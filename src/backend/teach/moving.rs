@@ -62,6 +62,18 @@ pub fn speed_for_curvature(v_max: f64, kappa_per_mm: f64, accel_mm_s2: f64) -> f
     v.max(MIN_SPEED_MM_S.min(v_max))
 }
 
+/// What a teach on the move used, for its report: the speeds it went at
+/// along the seam, the sensor clock it paired with, what it read.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MoveSummary {
+    /// The commanded speed from each arc length on: (mm, mm/s).
+    pub speed_profile: Vec<(f64, f64)>,
+    /// The sensor's clock the readings were paired with.
+    pub sensor_clock: crate::model::timing::SensorClock,
+    /// The controller's position reports received.
+    pub position_reports: usize,
+}
+
 /// What the loop keeps between readings.
 struct Stream {
     track: PoseTrack,
@@ -109,6 +121,11 @@ pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
         });
     }
     flush_journal(s, &mut st);
+    s.on_the_move = Some(MoveSummary {
+        speed_profile: st.profile.clone(),
+        sensor_clock: s.params.sensor_clock,
+        position_reports: st.track.samples().len(),
+    });
     let profile: Vec<String> = st
         .profile
         .iter()

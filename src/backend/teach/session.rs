@@ -55,6 +55,8 @@ pub(crate) struct Session<'a> {
     pub readings: usize,
     /// Re-configurations mid-seam.
     pub manoeuvres: Vec<Manoeuvre>,
+    /// What a teach on the move used (speeds, clock, reports).
+    pub on_the_move: Option<super::moving::MoveSummary>,
 }
 
 impl<'a> Session<'a> {
@@ -74,6 +76,7 @@ impl<'a> Session<'a> {
             moves: centering_moves,
             readings: 0,
             manoeuvres: Vec::new(),
+            on_the_move: None,
         }
     }
 

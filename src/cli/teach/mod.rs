@@ -407,6 +407,7 @@ fn report_json(r: &TeachReport) -> Value {
         "step_stats_mm": r.step_stats_mm,
         "accuracy": accuracy_json(r.accuracy.as_ref()),
         "raw_accuracy": accuracy_json(r.raw_accuracy.as_ref()),
+        "on_the_move": r.on_the_move,
     })
 }
 
@@ -438,7 +439,27 @@ fn print_summary(r: &TeachReport) -> anyhow::Result<()> {
             a.normal_rms_deg
         )?;
     }
+    if let Some(m) = &r.on_the_move {
+        outln!("on the move: {}", move_words(m))?;
+    }
     Ok(())
+}
+
+/// A teach on the move's speeds and clock, in words.
+#[must_use]
+pub fn move_words(m: &crate::backend::teach::moving::MoveSummary) -> String {
+    let speeds: Vec<String> = m
+        .speed_profile
+        .iter()
+        .map(|(arc, v)| format!("{v:.0} mm/s from {arc:.0} mm"))
+        .collect();
+    format!(
+        "{}; sensor clock {:+.3} ms, {:+.1} ppm; {} position reports",
+        speeds.join(", "),
+        m.sensor_clock.offset_ms,
+        m.sensor_clock.drift_ppm,
+        m.position_reports
+    )
 }
 
 /// Run `seampilot teach`.

@@ -336,6 +336,24 @@ impl TeachPanel {
                     items.push(("Error RMS", format!("{} µm", num(a.rms_um, 0))));
                     items.push(("Error max", format!("{} µm", num(a.max_um, 0))));
                 }
+                if let Some(m) = &r.on_the_move {
+                    let (lo, hi) = m
+                        .speed_profile
+                        .iter()
+                        .fold((f64::INFINITY, 0.0_f64), |(lo, hi), (_, v)| {
+                            (lo.min(*v), hi.max(*v))
+                        });
+                    let speed = if (hi - lo).abs() < 0.5 {
+                        format!("{} mm/s", num(hi, 0))
+                    } else {
+                        format!("{}–{} mm/s", num(lo, 0), num(hi, 0))
+                    };
+                    items.push(("Speed", speed));
+                    items.push((
+                        "Sensor clock",
+                        format!("{:+.2} ms", m.sensor_clock.offset_ms),
+                    ));
+                }
                 facts(ui, &p, "teach-report", &items);
                 if r.accuracy.is_some() {
                     muted(ui, &p, "Error: the path against the simulator's true seam.");
