@@ -528,7 +528,7 @@ fn a_laser_replay_puts_the_true_focus_on_the_seam() {
 }
 
 #[test]
-fn on_the_move_the_panel_calibrates_the_sensor_clock_then_teaches_without_stops() {
+fn on_the_move_the_panel_calibrates_the_sensor_clock_teaches_and_replays_without_stops() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mut h = sine_app(dir.path(), TimeMode::Virtual);
     click(&mut h, "On the move");
@@ -571,4 +571,40 @@ fn on_the_move_the_panel_calibrates_the_sensor_clock_then_teaches_without_stops(
             .is_some_and(|s| (s.1 - 50.0).abs() < 1e-9)
     );
     assert!(m.position_reports > 100, "{} reports", m.position_reports);
+
+    // Replay it on the move, from the panel.
+    let n = r.path.points.len();
+    click(&mut h, "Replay it");
+    h.step();
+    click(&mut h, "On the move, 50 mm/s");
+    click(&mut h, replay::MOVE_TO_PATH_LABEL);
+    click(&mut h, replay::MOVE_NOW_LABEL);
+    settle(&mut h);
+    click(&mut h, replay::RUN_LABEL);
+    run_until(
+        &mut h,
+        Duration::from_secs(10),
+        "the replay's question",
+        |a| {
+            a.live()
+                .procedure
+                .as_ref()
+                .is_some_and(|p| p.awaiting.is_some())
+        },
+    );
+    h.step();
+    click(&mut h, replay::CONFIRM_LABEL);
+    run_until(&mut h, Duration::from_mins(1), "the replay to end", |a| {
+        a.panels().replay.report().is_some() || a.panels().replay.error().is_some()
+    });
+    h.step();
+    let rp = h.state().panels().replay.report().expect("a replay report");
+    assert!(rp.completed && rp.pass, "{}", rp.verdict);
+    assert_eq!(rp.visited, n);
+    // Every reading on the way, not one a location.
+    assert!(
+        rp.readings.len() > 3 * n,
+        "{} readings for {n} locations",
+        rp.readings.len()
+    );
 }

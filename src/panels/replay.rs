@@ -23,6 +23,7 @@ use crate::geometry::Location;
 use crate::runtime::{Command, Level, ProcedureKind, ProcedureOutcome, ProcedureRequest};
 use crate::ui::actions::Action;
 use crate::ui::dialogs::{DialogKind, DialogSpec};
+use crate::ui::prefs::ReplayMotion;
 use crate::ui::run::RunTracker;
 use crate::ui::theme::Status;
 use crate::ui::widgets::{card_sized, muted, num, pill, stop_button};
@@ -233,6 +234,20 @@ impl ReplayPanel {
                                 .on_hover_text("The laser focus visits the locations, as in welding (simulator: the true focus-to-seam distance)");
                         });
                         ui.end_row();
+                        if cx.prefs.replay_tool == ToolKind::Sensor {
+                            muted(ui, &p, "Motion");
+                            ui.horizontal(|ui| {
+                                ui.selectable_value(&mut cx.prefs.replay_motion, ReplayMotion::Stops, "Stops")
+                                    .on_hover_text("A stop and a reading at each location (Fig. 6b)");
+                                ui.selectable_value(
+                                    &mut cx.prefs.replay_motion,
+                                    ReplayMotion::OnTheMove,
+                                    format!("On the move, {} mm/s", num(cx.prefs.teach_speed_mm_s, 0)),
+                                )
+                                .on_hover_text("Follow the path without stopping and judge every 200 Hz reading where the robot was (the sensor clock of the teach panel's timing step)");
+                            });
+                            ui.end_row();
+                        }
                     });
             });
             if let Some(e) = &self.load_error {
@@ -318,7 +333,13 @@ impl ReplayPanel {
                     .clicked()
                     && let Some((origin, f)) = chosen
                 {
-                    let params = ReplayParams::for_path(f, tool);
+                    let mut params = ReplayParams::for_path(f, tool);
+                    if tool == ToolKind::Sensor && cx.prefs.replay_motion == ReplayMotion::OnTheMove
+                    {
+                        params.on_the_move = true;
+                        params.speed_mm_s = cx.prefs.teach_speed_mm_s;
+                        params.sensor_clock = cx.prefs.sensor_clock.unwrap_or_default();
+                    }
                     self.samples = params.samples;
                     self.n_locations = params.locations.len();
                     self.arc_span_mm = f.points.last().map_or(0.0, |q| q.arc_mm);

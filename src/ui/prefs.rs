@@ -51,6 +51,16 @@ pub enum SourceKind {
     Serial,
 }
 
+/// How the replay panel moves the robot along a path.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ReplayMotion {
+    /// A stop and a reading at each location (Fig. 6b).
+    #[default]
+    Stops,
+    /// One continuous motion, every 200 Hz reading judged (issue 14).
+    OnTheMove,
+}
+
 /// The operator's preferences.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -93,6 +103,9 @@ pub struct Preferences {
     /// The sensor's clock against the controller's, as last calibrated
     /// (teaching on the move pairs its readings with it); `None`: not yet.
     pub sensor_clock: Option<crate::model::timing::SensorClock>,
+    /// Replay panel: stop at each location, or follow the path without
+    /// stopping (sensor tool) at the teach-on-the-move speed.
+    pub replay_motion: ReplayMotion,
     /// Where taught paths (and the journals of running teaches) are saved;
     /// `None`: `paths` in seampilot's data folder (on Linux
     /// `~/.local/share/seampilot/paths`), else `seampilot-paths` here.
@@ -122,6 +135,7 @@ impl Default for Preferences {
             teach_step_mm: 1.0,
             teach_speed_mm_s: 50.0,
             sensor_clock: None,
+            replay_motion: ReplayMotion::Stops,
             paths_dir: None,
             replay_tool: ToolKind::Sensor,
         }
