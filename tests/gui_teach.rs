@@ -98,6 +98,33 @@ fn move_and_start(h: &mut App) {
     click(h, teach::CONFIRM_LABEL);
 }
 
+/// Move to the path's start through the replay panel, run the replay,
+/// confirm, and wait for its report.
+fn replay_through_the_panel(h: &mut App) -> seampilot::backend::teach::ReplayReport {
+    click(h, replay::MOVE_TO_PATH_LABEL);
+    click(h, replay::MOVE_NOW_LABEL);
+    settle(h);
+    click(h, replay::RUN_LABEL);
+    run_until(h, Duration::from_secs(10), "the replay's question", |a| {
+        a.live()
+            .procedure
+            .as_ref()
+            .is_some_and(|p| p.awaiting.is_some())
+    });
+    h.step();
+    click(h, replay::CONFIRM_LABEL);
+    run_until(h, Duration::from_mins(1), "the replay to end", |a| {
+        a.panels().replay.report().is_some() || a.panels().replay.error().is_some()
+    });
+    h.step();
+    h.state()
+        .panels()
+        .replay
+        .report()
+        .expect("a replay report")
+        .clone()
+}
+
 fn taught_events(a: &SeamPilotApp) -> usize {
     a.live().procedure.as_ref().map_or(0, |p| {
         p.events
@@ -174,28 +201,7 @@ fn teach_on_the_sine_plate_then_replay_it_to_a_pass() {
     // The panel describes the loaded file, not the teach.
     h.get_by_label_contains(&format!("{n} locations, "));
     h.get_by_label_contains(&format!("— {}", saved[0].display()));
-    click(&mut h, replay::MOVE_TO_PATH_LABEL);
-    click(&mut h, replay::MOVE_NOW_LABEL);
-    settle(&mut h);
-    click(&mut h, replay::RUN_LABEL);
-    run_until(
-        &mut h,
-        Duration::from_secs(10),
-        "the replay's question",
-        |a| {
-            a.live()
-                .procedure
-                .as_ref()
-                .is_some_and(|p| p.awaiting.is_some())
-        },
-    );
-    h.step();
-    click(&mut h, replay::CONFIRM_LABEL);
-    run_until(&mut h, Duration::from_mins(1), "the replay to end", |a| {
-        a.panels().replay.report().is_some() || a.panels().replay.error().is_some()
-    });
-    h.step();
-    let rp = h.state().panels().replay.report().expect("a replay report");
+    let rp = replay_through_the_panel(&mut h);
     assert!(rp.completed && rp.pass, "{}", rp.verdict);
     assert_eq!(rp.visited, n);
     assert!(rp.max_abs_ys_um < 5.0 && rp.max_abs_zs_um < 5.0, "{rp:?}");
@@ -577,28 +583,7 @@ fn on_the_move_the_panel_calibrates_the_sensor_clock_teaches_and_replays_without
     click(&mut h, "Replay it");
     h.step();
     click(&mut h, "On the move, 50 mm/s");
-    click(&mut h, replay::MOVE_TO_PATH_LABEL);
-    click(&mut h, replay::MOVE_NOW_LABEL);
-    settle(&mut h);
-    click(&mut h, replay::RUN_LABEL);
-    run_until(
-        &mut h,
-        Duration::from_secs(10),
-        "the replay's question",
-        |a| {
-            a.live()
-                .procedure
-                .as_ref()
-                .is_some_and(|p| p.awaiting.is_some())
-        },
-    );
-    h.step();
-    click(&mut h, replay::CONFIRM_LABEL);
-    run_until(&mut h, Duration::from_mins(1), "the replay to end", |a| {
-        a.panels().replay.report().is_some() || a.panels().replay.error().is_some()
-    });
-    h.step();
-    let rp = h.state().panels().replay.report().expect("a replay report");
+    let rp = replay_through_the_panel(&mut h);
     assert!(rp.completed && rp.pass, "{}", rp.verdict);
     assert_eq!(rp.visited, n);
     // Every reading on the way, not one a location.

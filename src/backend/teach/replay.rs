@@ -185,6 +185,36 @@ pub struct ReplayReading {
     pub pass: bool,
 }
 
+impl ReplayReading {
+    /// The reading at location `index` (arc length `arc_mm`) judged against
+    /// the per-reading bounds: a valid seam point with |ys|, |zs| and |ρs|
+    /// within them passes.
+    #[must_use]
+    pub fn judged(
+        index: usize,
+        arc_mm: f64,
+        reading: &crate::backend::devices::SeamReading,
+        bounds: &ReplayBounds,
+    ) -> Self {
+        let point = reading.point.filter(SeamPoint::is_finite);
+        let pass = point.is_some_and(|q| {
+            q.ys_mm.abs() * 1e3 <= bounds.reading_um
+                && q.zs_mm.abs() * 1e3 <= bounds.reading_um
+                && q.rho_deg.abs() <= bounds.reading_rho_deg
+        });
+        Self {
+            index,
+            arc_mm,
+            valid: point.is_some(),
+            xs_um: point.map(|q| q.xs_mm * 1e3),
+            ys_um: point.map(|q| q.ys_mm * 1e3),
+            zs_um: point.map(|q| q.zs_mm * 1e3),
+            rho_deg: point.map(|q| q.rho_deg),
+            pass,
+        }
+    }
+}
+
 /// The true focus at one location (laser tool, simulator).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FocusError {
@@ -457,27 +487,13 @@ pub fn replay(
                     .sensor
                     .read_averaged(p.samples)
                     .during("reading the sensor")?;
-                let point = reading.point.filter(SeamPoint::is_finite);
-                let pass = point.is_some_and(|q| {
-                    q.ys_mm.abs() * 1e3 <= provisional.reading_um
-                        && q.zs_mm.abs() * 1e3 <= provisional.reading_um
-                        && q.rho_deg.abs() <= provisional.reading_rho_deg
-                });
-                readings.push(ReplayReading {
-                    index: i,
-                    arc_mm: arcs[i],
-                    valid: point.is_some(),
-                    xs_um: point.map(|q| q.xs_mm * 1e3),
-                    ys_um: point.map(|q| q.ys_mm * 1e3),
-                    zs_um: point.map(|q| q.zs_mm * 1e3),
-                    rho_deg: point.map(|q| q.rho_deg),
-                    pass,
-                });
+                let judged = ReplayReading::judged(i, arcs[i], &reading, &provisional);
+                readings.push(judged);
                 ctx.emit(ProcedureEvent::Replay {
                     index: i,
                     arc_mm: arcs[i],
                     reading,
-                    pass,
+                    pass: judged.pass,
                 });
             }
             ToolKind::Laser => {

@@ -8,7 +8,7 @@
 
 use super::replay::{ReplayBounds, ReplayParams, ReplayReading};
 use crate::backend::cell::Cell;
-use crate::backend::devices::{PathRequest, SeamPoint, SeamReading};
+use crate::backend::devices::{PathRequest, SeamReading};
 use crate::backend::procedure::{During, ProcedureContext, ProcedureError, ProcedureEvent};
 use crate::backend::timing::PoseTrack;
 use crate::geometry::Location;
@@ -108,27 +108,13 @@ pub fn follow(
             };
             let (index, arc_mm) = locate(&p.locations, arcs, cursor, &pose);
             cursor = index;
-            let point = r.point.filter(SeamPoint::is_finite);
-            let pass = point.is_some_and(|q| {
-                q.ys_mm.abs() * 1e3 <= bounds.reading_um
-                    && q.zs_mm.abs() * 1e3 <= bounds.reading_um
-                    && q.rho_deg.abs() <= bounds.reading_rho_deg
-            });
-            readings.push(ReplayReading {
-                index,
-                arc_mm,
-                valid: point.is_some(),
-                xs_um: point.map(|q| q.xs_mm * 1e3),
-                ys_um: point.map(|q| q.ys_mm * 1e3),
-                zs_um: point.map(|q| q.zs_mm * 1e3),
-                rho_deg: point.map(|q| q.rho_deg),
-                pass,
-            });
+            let judged = ReplayReading::judged(index, arc_mm, &r, bounds);
+            readings.push(judged);
             ctx.emit(ProcedureEvent::Replay {
                 index,
                 arc_mm,
                 reading: r,
-                pass,
+                pass: judged.pass,
             });
         }
         pending = later;
