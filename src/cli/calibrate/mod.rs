@@ -240,25 +240,15 @@ pub fn run_calibrate_tcp(a: &CalibrateTcpArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
-    if let Some(out) = &target {
-        let record = report.record(crate::files::now_rfc3339(), session.mode.cell_name());
-        save_tool(
-            out,
-            ToolKind::Sensor,
-            report.calibrated_tool,
-            record,
-            serde_json::to_value(&report)?,
-        )?;
-    }
-    if a.json {
-        outln!("{}", serde_json::to_string(&report)?)?;
-    } else {
-        out!("{}", tcp_text(&report, &session.mode))?;
-        if let Some(out) = &a.out {
-            outln!("tool saved: {}", out.display())?;
-        }
-    }
-    Ok(())
+    let record = report.record(crate::files::now_rfc3339(), session.mode.cell_name());
+    finish(
+        target.as_ref(),
+        a.out.as_deref(),
+        (ToolKind::Sensor, report.calibrated_tool, record),
+        &report,
+        a.json,
+        &tcp_text(&report, &session.mode),
+    )
 }
 
 /// The `--out` target of a calibration, checked before any work: not the
@@ -291,6 +281,30 @@ fn save_tool(
     if let Some((_, Some(d))) = crate::files::history::archive_tool(&f, report)? {
         let mark = if d.flagged { "DRIFT: " } else { "" };
         eprintln!("{mark}{}", d.message(kind));
+    }
+    Ok(())
+}
+
+/// How every calibration command ends: the tool saved (and archived) when
+/// `--out` asks, then the report as JSON or as the log-book text.
+fn finish<R: serde::Serialize>(
+    target: Option<&OutputTarget>,
+    out: Option<&std::path::Path>,
+    (kind, calibrated, record): (ToolKind, [f64; 6], CalibrationRecord),
+    report: &R,
+    json: bool,
+    text: &str,
+) -> anyhow::Result<()> {
+    if let Some(t) = target {
+        save_tool(t, kind, calibrated, record, serde_json::to_value(report)?)?;
+    }
+    if json {
+        outln!("{}", serde_json::to_string(report)?)?;
+    } else {
+        out!("{text}")?;
+        if let Some(o) = out {
+            outln!("tool saved: {}", o.display())?;
+        }
     }
     Ok(())
 }
@@ -464,25 +478,15 @@ pub fn run_calibrate_focus(a: &CalibrateFocusArgs) -> anyhow::Result<()> {
         Ok(_) => anyhow::bail!("the backend returned another procedure's result"),
         Err(e) => return Err(procedure_failed(&e, &events)),
     };
-    if let Some(out) = &target {
-        let record = report.record(crate::files::now_rfc3339(), session.mode.cell_name());
-        save_tool(
-            out,
-            ToolKind::Laser,
-            report.calibrated_tool,
-            record,
-            serde_json::to_value(&report)?,
-        )?;
-    }
-    if a.json {
-        outln!("{}", serde_json::to_string(&report)?)?;
-    } else {
-        out!("{}", focus_text(&report, &session.mode, !a.skip_sensor))?;
-        if let Some(out) = &a.out {
-            outln!("tool saved: {}", out.display())?;
-        }
-    }
-    Ok(())
+    let record = report.record(crate::files::now_rfc3339(), session.mode.cell_name());
+    finish(
+        target.as_ref(),
+        a.out.as_deref(),
+        (ToolKind::Laser, report.calibrated_tool, record),
+        &report,
+        a.json,
+        &focus_text(&report, &session.mode, !a.skip_sensor),
+    )
 }
 
 /// `monte-carlo --procedure focus`.
