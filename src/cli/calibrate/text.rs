@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 
+use crate::backend::calibration::ToolCalibration;
 use crate::backend::focus::FocusReport;
 use crate::backend::tcp::TcpReport;
 use crate::geometry::Location;
@@ -35,36 +36,45 @@ fn tool_rows(s: &mut String, assumed: &[f64; 6], calibrated: &[f64; 6], truth: O
     }
 }
 
-/// The log-book report of a sensor TCP calibration.
-#[must_use]
-pub fn tcp_text(r: &TcpReport, mode: &crate::backend::CellMode) -> String {
-    let mut s = String::new();
-    let cell = cell_text(mode);
+/// What both reports open with: the title and the cell, the tool before,
+/// after and (simulated) as it really is, the correction V in the tool's
+/// axes, its predicted σ and the error against the truth.
+fn head<M>(
+    s: &mut String,
+    title: &str,
+    mode: &crate::backend::CellMode,
+    (tool, axes): (&str, &str),
+    c: &ToolCalibration<M>,
+) {
+    let _ = writeln!(s, "{title} — {}", cell_text(mode));
+    let _ = writeln!(s, "  {tool} (x y z yaw pitch roll, mm/deg)");
+    tool_rows(s, &c.assumed_tool, &c.calibrated_tool, c.true_tool.as_ref());
     let _ = writeln!(
         s,
-        "Sensor TCP calibration — {} method — {cell}",
-        r.method.name()
-    );
-    let _ = writeln!(s, "  tool (x y z yaw pitch roll, mm/deg)");
-    tool_rows(
-        &mut s,
-        &r.assumed_tool,
-        &r.calibrated_tool,
-        r.true_tool.as_ref(),
-    );
-    let _ = writeln!(
-        s,
-        "  correction V       {} µm (tool axes)",
-        fmt3(&r.correction_um, 1)
+        "  correction V       {} µm ({axes})",
+        fmt3(&c.correction_um, 1)
     );
     let _ = writeln!(
         s,
         "  predicted 1σ       {} µm",
-        fmt3(&r.predicted_sigma_um, 1)
+        fmt3(&c.predicted_sigma_um, 1)
     );
-    if let Some(e) = &r.error_um {
+    if let Some(e) = &c.error_um {
         let _ = writeln!(s, "  error vs truth     {} µm (flange axes)", fmt3(e, 1));
     }
+}
+
+/// The log-book report of a sensor TCP calibration.
+#[must_use]
+pub fn tcp_text(r: &TcpReport, mode: &crate::backend::CellMode) -> String {
+    let mut s = String::new();
+    head(
+        &mut s,
+        &format!("Sensor TCP calibration — {} method", r.method.name()),
+        mode,
+        ("tool", "tool axes"),
+        &r.calibration,
+    );
     if let Some(pd) = &r.paper {
         let picks: Vec<String> = pd
             .choice
@@ -155,32 +165,13 @@ pub fn focus_text(
     sensor_calibrated: bool,
 ) -> String {
     let mut s = String::new();
-    let cell = cell_text(mode);
-    let _ = writeln!(
-        s,
-        "Laser-focus calibration — {} method — {cell}",
-        r.method.name()
-    );
-    let _ = writeln!(s, "  laser tool (x y z yaw pitch roll, mm/deg)");
-    tool_rows(
+    head(
         &mut s,
-        &r.assumed_tool,
-        &r.calibrated_tool,
-        r.true_tool.as_ref(),
+        &format!("Laser-focus calibration — {} method", r.method.name()),
+        mode,
+        ("laser tool", "tool axes; z along the beam"),
+        &r.calibration,
     );
-    let _ = writeln!(
-        s,
-        "  correction V       {} µm (tool axes; z along the beam)",
-        fmt3(&r.correction_um, 1)
-    );
-    let _ = writeln!(
-        s,
-        "  predicted 1σ       {} µm",
-        fmt3(&r.predicted_sigma_um, 1)
-    );
-    if let Some(e) = &r.error_um {
-        let _ = writeln!(s, "  error vs truth     {} µm (flange axes)", fmt3(e, 1));
-    }
     let c = &r.caustic;
     let _ = writeln!(
         s,
