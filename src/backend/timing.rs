@@ -12,7 +12,7 @@
 //! linear least-squares fit over crossings at two or more speeds gives the
 //! offset and, with the crossings spread over the run, the drift.
 
-use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::geometry::Location;
 use crate::model::timing::{SensorClock, StampedPose};
@@ -97,8 +97,8 @@ impl PoseTrack {
             + m0 * (u3 - 2.0 * u2 + u)
             + b.tcp.position() * (-2.0 * u3 + 3.0 * u2)
             + m1 * (u3 - u2);
-        let qa = UnitQuaternion::from_matrix(a.tcp.rotation());
-        let qb = UnitQuaternion::from_matrix(b.tcp.rotation());
+        let qa = a.tcp.quaternion();
+        let qb = b.tcp.quaternion();
         let r = qa.slerp(&qb, u).to_rotation_matrix().into_inner();
         Ok(Location::from_parts(p, r))
     }

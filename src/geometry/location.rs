@@ -211,6 +211,16 @@ impl Location {
         self.iso.rotation.matrix()
     }
 
+    /// The orientation as a unit quaternion, converted exactly (Shepperd's
+    /// method on the orthonormal matrix). Not `UnitQuaternion::from_matrix`:
+    /// that one iterates from the identity and stays there for a rotation
+    /// of 180° — a tool pointing straight down at some azimuths — which put
+    /// the simulated continuous motion's TCP upside down (issue 23, cell 4).
+    #[must_use]
+    pub fn quaternion(&self) -> nalgebra::UnitQuaternion<f64> {
+        nalgebra::UnitQuaternion::from_rotation_matrix(&self.iso.rotation)
+    }
+
     /// The frame's x axis in the parent frame.
     #[must_use]
     pub fn x_axis(&self) -> Vector3<f64> {
@@ -504,5 +514,15 @@ mod tests {
             Location::trans(-0.0001, 0.0, 0.0, 0.0, 0.0, 0.0).to_string(),
             "0.000 0.000 0.000 0.000 0.000 0.000"
         );
+    }
+
+    #[test]
+    fn the_quaternion_of_a_tool_pointing_down_is_its_rotation_exactly() {
+        // Straight down at azimuth -45°: 180° from the identity.
+        for yaw in [-45.0, 0.0, 30.0, 135.0, 150.0] {
+            let l = Location::trans(424.3, -424.3, -200.0, yaw, 180.0, 0.0);
+            let back = l.quaternion().to_rotation_matrix().into_inner();
+            assert!((back - l.rotation()).norm() < 1e-12, "yaw {yaw}");
+        }
     }
 }

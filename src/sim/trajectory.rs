@@ -8,8 +8,6 @@
 //! The chain may be extended while the robot moves: teaching on the move
 //! keeps a short look-ahead queued and appends as the readings come.
 
-use nalgebra::UnitQuaternion;
-
 use crate::geometry::Location;
 
 /// The motion limits of a continuous path.
@@ -263,8 +261,11 @@ impl Trajectory {
     fn rotation_on(&self, i: usize, s: f64) -> nalgebra::Matrix3<f64> {
         let l = self.cum_mm[i] - self.cum_mm[i - 1];
         let f = ((s - self.cum_mm[i - 1]) / l).clamp(0.0, 1.0);
-        let qa = UnitQuaternion::from_matrix(self.waypoints[i - 1].rotation());
-        let qb = UnitQuaternion::from_matrix(self.waypoints[i].rotation());
+        if f >= 1.0 {
+            return *self.waypoints[i].rotation();
+        }
+        let qa = self.waypoints[i - 1].quaternion();
+        let qb = self.waypoints[i].quaternion();
         qa.slerp(&qb, f).to_rotation_matrix().into_inner()
     }
 }
