@@ -451,6 +451,14 @@ pub trait Robot: Send {
     /// Link failure.
     fn state(&mut self) -> Result<RobotState, DeviceError>;
 
+    /// The limits the safety guard around this robot enforces (`None` for
+    /// a robot without one): planners check what they plan against them
+    /// before the first motion (`crate::backend::guard::Checker`), without a
+    /// round trip to the controller for each piece.
+    fn guard_limits(&self) -> Option<&crate::model::cell::SafetyLimits> {
+        None
+    }
+
     /// The controller's status (enable, E-stop, moving, fault), as cheaply
     /// as the cell can say it: over the line the status the heartbeat and
     /// the status events keep, without a request.
@@ -505,6 +513,9 @@ impl<R: Robot + ?Sized> Robot for Box<R> {
     }
     fn state(&mut self) -> Result<RobotState, DeviceError> {
         (**self).state()
+    }
+    fn guard_limits(&self) -> Option<&crate::model::cell::SafetyLimits> {
+        (**self).guard_limits()
     }
     fn status(&mut self) -> Result<RobotStatus, DeviceError> {
         (**self).status()

@@ -77,6 +77,24 @@ impl SafetyLimits {
                 return Err((name, format!("expected a number {range}, got {v}")));
             }
         }
+        let c = self.keep_out_clearance_mm;
+        if !(c.is_finite() && (0.0..=100.0).contains(&c)) {
+            return Err((
+                "keep_out_clearance_mm",
+                format!("expected a number from 0 to 100, got {c}"),
+            ));
+        }
+        for k in &self.keep_out {
+            k.validate().map_err(|m| ("keep_out", m))?;
+        }
+        for b in &self.tool_bodies {
+            if b.tip_mm.iter().any(|v| !v.is_finite()) {
+                return Err((
+                    "tool_bodies",
+                    format!("tool body {:?}: tip_mm must be finite numbers", b.name),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -170,6 +188,20 @@ pub enum SafetyError {
         axis: &'static str,
         /// The coordinate reached.
         value_mm: f64,
+        /// Where along the move.
+        at_percent: f64,
+    },
+    /// A tool body would enter one of the cell's parts (grown by the clearance).
+    #[error(
+        "the {body} would come {depth_mm:.1} mm into the {part}'s keep-out (its clearance included) at {at_percent:.0} % of the move"
+    )]
+    Collision {
+        /// The tool body.
+        body: String,
+        /// The part.
+        part: String,
+        /// How deep (mm).
+        depth_mm: f64,
         /// Where along the move.
         at_percent: f64,
     },
@@ -286,7 +318,33 @@ impl<R: Robot> SafetyGuard<R> {
     /// # Errors
     /// The first limit the request breaks.
     pub fn check(&self, req: &MoveRequest, state: &RobotState) -> Result<(), SafetyError> {
-        let l = &self.limits;
+        Checker::new(self.inner.model(), &self.limits).check(req, state)
+    }
+}
+
+/// Every check of the guard on one request, without a robot: what the guard
+/// runs before each motion, and what a planner runs on the moves it has
+/// planned before the first of them starts (each from the state the one
+/// before leaves).
+#[derive(Clone, Copy, Debug)]
+pub struct Checker<'a> {
+    model: &'a RobotModel,
+    limits: &'a SafetyLimits,
+}
+
+impl<'a> Checker<'a> {
+    /// The checks of `limits` on an arm of `model`.
+    #[must_use]
+    pub fn new(model: &'a RobotModel, limits: &'a SafetyLimits) -> Self {
+        Self { model, limits }
+    }
+
+    /// Check a request against every limit, given the robot's state.
+    ///
+    /// # Errors
+    /// The first limit the request breaks.
+    pub fn check(&self, req: &MoveRequest, state: &RobotState) -> Result<(), SafetyError> {
+        let l = self.limits;
         if !req.target.is_finite() || !req.speed_mm_s.is_finite() {
             return Err(SafetyError::NonFinite);
         }
@@ -343,18 +401,22 @@ impl<R: Robot> SafetyGuard<R> {
     }
 
     fn check_path(&self, req: &MoveRequest, state: &RobotState) -> Result<(), SafetyError> {
-        let model = self.inner.model();
+        let model = self.model;
+        let keep_out = KeepOutCheck::new(self.model, self.limits, &state.joints);
         let tool_inv = state.tool.inverse();
         let flange_of = |tcp: &Location| *tcp * tool_inv;
         match (req.kind, req.joints) {
-            (MotionKind::Joint, Some(q)) => self.check_joint_path(req, state, &q),
-            (MotionKind::Joint, None) => model
-                .inverse_nearest(&flange_of(&req.target), &state.joints)
-                .map(|_| ())
-                .map_err(|reason| SafetyError::PathUnreachable {
-                    at_percent: 100.0,
-                    reason,
-                }),
+            (MotionKind::Joint, Some(q)) => self.check_joint_path(req, state, &q, &keep_out),
+            // The controller chooses the joints: the end is all that can be checked.
+            (MotionKind::Joint, None) => {
+                let q = model
+                    .inverse_nearest(&flange_of(&req.target), &state.joints)
+                    .map_err(|reason| SafetyError::PathUnreachable {
+                        at_percent: 100.0,
+                        reason,
+                    })?;
+                keep_out.at(&q, 1.0)
+            }
             (MotionKind::Linear, _) => {
                 let dist = state.tcp.distance_mm(&req.target);
                 let angle = state.tcp.angle_to_deg(&req.target);
@@ -374,6 +436,7 @@ impl<R: Robot> SafetyGuard<R> {
                             reason,
                         })?;
                     check_jump(&prev, &q, self.limits.max_joint_jump_deg, f)?;
+                    keep_out.at(&q, f)?;
                     prev = q;
                 }
                 Ok(())
@@ -382,17 +445,19 @@ impl<R: Robot> SafetyGuard<R> {
     }
 }
 
-impl<R: Robot> SafetyGuard<R> {
+impl Checker<'_> {
     /// A joint move to given joints: they must be inside the limits, put the
     /// TCP where the request says, and the joint-interpolated sweep must keep
-    /// the TCP inside the workspace box (sampled every 2° of the largest joint).
+    /// the TCP inside the workspace box and the tool bodies out of the parts
+    /// (sampled every 2° of the largest joint).
     fn check_joint_path(
         &self,
         req: &MoveRequest,
         state: &RobotState,
         q: &Joints,
+        keep_out: &KeepOutCheck<'_>,
     ) -> Result<(), SafetyError> {
-        let model = self.inner.model();
+        let model = self.model;
         if q.iter().any(|v| !v.is_finite()) {
             return Err(SafetyError::NonFinite);
         }
@@ -420,14 +485,21 @@ impl<R: Robot> SafetyGuard<R> {
             .map(|j| (q[j] - state.joints[j]).abs())
             .fold(0.0, f64::max);
         let n = ((travel / 2.0).ceil() as usize).clamp(1, 10_000);
-        let l = &self.limits;
+        let l = self.limits;
+        keep_out.at(q, 1.0)?;
+        // An arm outside the box (at power-up, straight up) may come back
+        // in: the sweep may not go further out than where it starts.
+        let outside_by = |p: &nalgebra::Vector3<f64>, k: usize| -> f64 {
+            (l.workspace_min_mm[k] - p[k]).max(p[k] - l.workspace_max_mm[k])
+        };
+        let start = state.tcp.position();
         for i in 1..n {
             let f = i as f64 / n as f64;
             let qi: Joints =
                 std::array::from_fn(|j| state.joints[j] + (q[j] - state.joints[j]) * f);
             let p = (model.forward(&qi) * state.tool).position();
             for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
-                if p[k] < l.workspace_min_mm[k] || p[k] > l.workspace_max_mm[k] {
+                if outside_by(&p, k) > outside_by(&start, k).max(0.0) + 1e-6 {
                     return Err(SafetyError::SweepOutsideWorkspace {
                         axis,
                         value_mm: p[k],
@@ -435,8 +507,55 @@ impl<R: Robot> SafetyGuard<R> {
                     });
                 }
             }
+            keep_out.at(&qi, f)?;
         }
         Ok(())
+    }
+}
+
+/// The keep-out check of one move: a tool body may not enter a part (grown
+/// by the clearance) deeper than it already is where the move starts — so an
+/// arm left inside a clearance by a jog can still be moved out.
+struct KeepOutCheck<'a> {
+    model: &'a RobotModel,
+    limits: &'a SafetyLimits,
+    start_depth_mm: f64,
+}
+
+impl<'a> KeepOutCheck<'a> {
+    fn new(model: &'a RobotModel, limits: &'a SafetyLimits, start: &Joints) -> Self {
+        let mut c = Self {
+            model,
+            limits,
+            start_depth_mm: 0.0,
+        };
+        c.start_depth_mm = c.intrusion(start).map_or(0.0, |i| i.depth_mm);
+        c
+    }
+
+    fn intrusion(&self, q: &Joints) -> Option<crate::model::keepout::Intrusion> {
+        if self.limits.keep_out.is_empty() || self.limits.tool_bodies.is_empty() {
+            return None;
+        }
+        crate::model::keepout::first_intrusion(
+            &self.model.forward(q),
+            &self.limits.tool_bodies,
+            &self.limits.keep_out,
+            self.limits.keep_out_clearance_mm,
+        )
+    }
+
+    /// The arm at `q`, `f` of the way along the move.
+    fn at(&self, q: &Joints, f: f64) -> Result<(), SafetyError> {
+        match self.intrusion(q) {
+            Some(i) if i.depth_mm > self.start_depth_mm + 1e-6 => Err(SafetyError::Collision {
+                body: i.body,
+                part: i.part,
+                depth_mm: i.depth_mm,
+                at_percent: 100.0 * f,
+            }),
+            _ => Ok(()),
+        }
     }
 }
 
@@ -487,6 +606,10 @@ impl<R: Robot> Robot for SafetyGuard<R> {
             return Err(DeviceError::Refused(e));
         }
         self.inner.move_to(req)
+    }
+
+    fn guard_limits(&self) -> Option<&SafetyLimits> {
+        Some(&self.limits)
     }
 
     fn check_move(&mut self, req: &MoveRequest) -> Result<(), DeviceError> {

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::keepout::{KeepOut, KeepOutShape, ToolBody};
 use crate::geometry::{Location, RobotModel};
 
 /// Where things are, as an operator would tell the procedures (SPEC §2: the
@@ -76,6 +77,11 @@ pub enum CellMode {
     },
 }
 
+/// How far the tool bodies stay from the cell's parts unless the cell file
+/// says otherwise (mm): more than the PC's uncertainty of where a body is
+/// (an uncalibrated tool is off by about a millimetre, SPEC §2.1).
+pub const DEFAULT_KEEP_OUT_CLEARANCE_MM: f64 = 2.0;
+
 /// The limits the guard enforces.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -95,6 +101,13 @@ pub struct SafetyLimits {
     /// Largest joint change between two path samples before the line is
     /// judged to pass a singularity or change configuration (deg).
     pub max_joint_jump_deg: f64,
+    /// The bodies on the flange the guard keeps out of the parts.
+    pub tool_bodies: Vec<ToolBody>,
+    /// The parts of the cell no tool body may enter (the controller knows
+    /// none of them: the PC checks every sweep).
+    pub keep_out: Vec<KeepOut>,
+    /// How far every tool body stays from every part (mm).
+    pub keep_out_clearance_mm: f64,
 }
 
 impl Default for SafetyLimits {
@@ -107,6 +120,9 @@ impl Default for SafetyLimits {
             max_auto_rotation_deg: 45.0,
             path_check_step_mm: 5.0,
             max_joint_jump_deg: 30.0,
+            tool_bodies: Vec::new(),
+            keep_out: Vec::new(),
+            keep_out_clearance_mm: DEFAULT_KEEP_OUT_CLEARANCE_MM,
         }
     }
 }

@@ -5,10 +5,12 @@
 
 pub mod caustic;
 pub mod cell;
+pub mod keepout;
 pub mod named;
 pub mod seam;
 pub mod timing;
 
 pub use caustic::{CausticAxes, CausticFit};
 pub use cell::{CellDescription, CellLayout, CellMode, CellTools, SafetyLimits, ToolKind};
+pub use keepout::{KeepOut, KeepOutShape, ToolBody};
 pub use seam::{SeamPoint, TeachEnd};

@@ -162,7 +162,7 @@ impl SimWorld {
                     let local = wp.frame.inverse_transform_point(&p);
                     if let Some(h) = wp.height_above_surface(&local)
                         && h < 0.0
-                        && h > -50.0
+                        && h > -workpiece::BODY_DEPTH_MM
                     {
                         return Err(DeviceError::Collision {
                             part: part.to_owned(),
@@ -342,7 +342,7 @@ impl SimCell {
         let sc = self.scenario();
         let robot = robot::SimRobot::new(Arc::clone(&self.world), self.clock(), self.stop.clone());
         Cell {
-            robot: Box::new(SafetyGuard::new(robot, sc.safety.clone())),
+            robot: Box::new(SafetyGuard::new(robot, sc.guard_limits())),
             sensor: Box::new(sensor::SimSensor::new(
                 Arc::clone(&self.world),
                 self.clock(),
@@ -393,13 +393,43 @@ impl Scenario {
     pub fn description(&self) -> CellDescription {
         CellDescription {
             model: self.robot.model.clone(),
-            safety: self.safety.clone(),
+            safety: self.guard_limits(),
             tools: CellTools {
                 sensor: self.sensor_tool.assumed,
                 laser: self.laser_tool.assumed,
             },
             layout: layout_of(self),
         }
+    }
+}
+
+impl Scenario {
+    /// The guard's limits for this cell: the scenario's, with the tool
+    /// bodies (the sensor housing and the laser nozzle, each ending its
+    /// stand-off before its assumed TCP) unless the scenario names its own,
+    /// and every workpiece as a keep-out beside any the scenario names. The
+    /// PC knows them as an integrator's cell file would tell it: the
+    /// simulator's own collision check stays the truth behind them.
+    #[must_use]
+    pub fn guard_limits(&self) -> crate::model::SafetyLimits {
+        let mut l = self.safety.clone();
+        if l.tool_bodies.is_empty() {
+            l.tool_bodies = vec![
+                crate::model::ToolBody::before_tcp(
+                    "sensor housing",
+                    &self.sensor_tool.assumed,
+                    self.sensor.standoff_mm,
+                ),
+                crate::model::ToolBody::before_tcp(
+                    "laser nozzle",
+                    &self.laser_tool.assumed,
+                    self.laser.standoff_mm,
+                ),
+            ];
+        }
+        l.keep_out
+            .extend(self.workpieces.iter().map(workpiece::Workpiece::keep_out));
+        l
     }
 }
 

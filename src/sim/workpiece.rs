@@ -147,6 +147,9 @@ pub struct Workpiece {
     plate: ([f64; 2], [f64; 2]),
 }
 
+/// How deep below its surface a part's body reaches, for collisions (mm).
+pub const BODY_DEPTH_MM: f64 = 50.0;
+
 /// A planar seam's plate extends this far beyond the seam's bounding box (mm).
 const PLATE_MARGIN_MM: f64 = 40.0;
 
@@ -420,6 +423,52 @@ impl Workpiece {
             }
         }
         Some(0.5 * (a + b))
+    }
+
+    /// The volume [`Self::height_above_surface`] calls inside (the body of
+    /// the part, [`BODY_DEPTH_MM`] deep below its surface) as the PC's guard
+    /// is told it: a box round the plates or the plate under a planar seam,
+    /// a cylinder round a helix's. It holds the simulator's volume, so what
+    /// the guard lets pass cannot collide here but for the tools' error.
+    #[must_use]
+    pub fn keep_out(&self) -> crate::model::KeepOut {
+        use crate::model::KeepOutShape;
+        let shape = match &self.shape {
+            SeamShape::CalibrationPlates {
+                length,
+                width,
+                unevenness,
+                ..
+            } => KeepOutShape::Box {
+                min_mm: [-0.5 * length, -width, -BODY_DEPTH_MM - unevenness.abs()],
+                max_mm: [0.5 * length, *width, unevenness.abs()],
+            },
+            SeamShape::Helix { radius, .. } => {
+                let (u0, u1) = self.u_range;
+                let x_end = self.eval_local(u1).p.x.max(self.eval_local(u0).p.x);
+                return crate::model::KeepOut {
+                    name: self.name.clone(),
+                    frame: self.frame * Location::translation(0.0, 0.0, -radius),
+                    shape: KeepOutShape::Cylinder {
+                        radius_mm: *radius,
+                        x_min_mm: -20.0,
+                        x_max_mm: x_end + 20.0,
+                    },
+                };
+            }
+            _ => {
+                let (lo, hi) = self.plate;
+                KeepOutShape::Box {
+                    min_mm: [lo[0], lo[1], -BODY_DEPTH_MM],
+                    max_mm: [hi[0], hi[1], 0.0],
+                }
+            }
+        };
+        crate::model::KeepOut {
+            name: self.name.clone(),
+            frame: self.frame,
+            shape,
+        }
     }
 
     /// Signed height of a local point above the product surface (mm), where

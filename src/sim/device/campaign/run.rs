@@ -36,6 +36,9 @@ impl Robot for Journaled {
     fn state(&mut self) -> Result<RobotState, DeviceError> {
         self.inner.state()
     }
+    fn guard_limits(&self) -> Option<&crate::model::cell::SafetyLimits> {
+        self.inner.guard_limits()
+    }
     fn set_tool(&mut self, tool: &Location) -> Result<(), DeviceError> {
         self.inner.set_tool(tool)
     }
