@@ -340,10 +340,13 @@ impl Worker {
                 speed_mm_s,
                 kind,
             } => {
-                let req = crate::backend::motion::operator_move(cell, target, speed_mm_s, kind);
-                cell.robot
-                    .move_to(&req)
+                let way = crate::backend::motion::operator_way(cell, target, speed_mm_s, kind)
                     .map_err(|e| CellError::device(format!("move to {target}"), e))?;
+                for req in &way {
+                    cell.robot
+                        .move_to(req)
+                        .map_err(|e| CellError::device(format!("move to {target}"), e))?;
+                }
             }
             Command::SelectTool(kind) => {
                 cell.use_tool(kind)

@@ -292,6 +292,23 @@ fn body(
     adapted.theta_deg = [used[0], used[1]];
     let p = &adapted;
     let poses = crate::backend::tcp::preflight::pose_set(&start, used);
+    // Every scan's two ends inside the workspace (the floor under the
+    // analyzer), before the laser is armed.
+    if let Some(limits) = cell.robot.guard_limits() {
+        let d = p.scan.coarse_range_mm;
+        let ends: Vec<Location> = poses
+            .iter()
+            .flat_map(|q| [q.shift(0.0, 0.0, -d), q.shift(0.0, 0.0, d)])
+            .collect();
+        crate::backend::motion::inside_workspace(limits, &ends, &|i| {
+            format!(
+                "the {} end of the scan at {} (laser focus)",
+                if i % 2 == 0 { "lower" } else { "upper" },
+                crate::backend::tcp::preflight::pose_name(i / 2, used)
+            )
+        })
+        .map_err(ProcedureError::NotPossibleHere)?;
+    }
     motion.adopt(cell, ctx, &start, &pre.plan, &poses)?;
 
     step(ctx, 2, "arm the laser");

@@ -6,20 +6,26 @@
 //!   from the joint limits and the wrist singularity.
 //! - [`transfer`]: moves that are not one small straight step — back off
 //!   along the tool, move in joint space to the planned joints, come back.
+//! - [`joint_way`]: the joint-space way of a transfer, around the ceiling,
+//!   the floor and the cell's parts where the direct joint move would hit them.
 //! - [`preflight`] here: the whole plan checked before the robot moves; an
 //!   impossible placement is refused with the reason and a way out ("move the
 //!   part about 80 mm toward the robot").
 
+pub mod joint_way;
 pub mod posture;
 pub mod transfer;
 
 use serde::{Deserialize, Serialize};
 
+pub use joint_way::JointSpace;
 pub use posture::{
     COMFORT_DEG, Chain, MIN_MARGIN_DEG, PostureError, PosturePlan, best_solution, plan_posture,
     plan_posture_in_place, plan_posture_keeping, solution_in,
 };
-pub use transfer::{TransferParams, TransferReport, is_way_refused, transfer};
+pub use transfer::{
+    TransferParams, TransferPlan, TransferReport, is_way_refused, plan_transfer, transfer,
+};
 
 use crate::geometry::{Joints, Location, RobotModel};
 
@@ -92,6 +98,48 @@ pub fn preflight(
     }
 }
 
+/// Check that every pose of a plan keeps the TCP inside the workspace box
+/// of `limits` — the scans' ends below a part included — before anything
+/// moves (issue 23: a focus scan was planned below the floor and refused
+/// after the laser was armed). The way out says how far to move the part.
+///
+/// # Errors
+/// The first pose outside, named by `label`.
+pub fn inside_workspace(
+    limits: &crate::model::SafetyLimits,
+    poses: &[Location],
+    label: &dyn Fn(usize) -> String,
+) -> Result<(), Box<PreflightError>> {
+    for (index, p) in poses.iter().enumerate() {
+        let v = p.position();
+        for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            let (min_mm, max_mm) = (limits.workspace_min_mm[k], limits.workspace_max_mm[k]);
+            if v[k] < min_mm || v[k] > max_mm {
+                let (by, dir) = if v[k] < min_mm {
+                    (min_mm - v[k], if k == 2 { "up" } else { "inward" })
+                } else {
+                    (v[k] - max_mm, if k == 2 { "down" } else { "inward" })
+                };
+                return Err(Box::new(PreflightError {
+                    what: label(index),
+                    reason: PostureError::OutsideWorkspace {
+                        index,
+                        axis,
+                        value_mm: v[k],
+                        min_mm,
+                        max_mm,
+                    },
+                    way_out: Some(format!(
+                        "move the part about {:.0} mm {dir} (along {axis})",
+                        (by + 5.0).ceil()
+                    )),
+                }));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The smallest move of the whole pose set (the part) that makes it
 /// reachable — comfortably if possible — in words.
 #[must_use]
@@ -161,13 +209,67 @@ pub fn position_tool(
     target: crate::geometry::Location,
 ) -> Result<(), crate::backend::devices::DeviceError> {
     cell.use_tool(kind)?;
-    let req = operator_move(
+    for req in operator_way(
         cell,
         target,
         OPERATOR_SPEED_MM_S,
         crate::backend::devices::MotionKind::Joint,
+    )? {
+        cell.robot.move_to(&req)?;
+    }
+    Ok(())
+}
+
+/// The operator's move to a pose planned as a whole: the joint move
+/// [`operator_move`] chooses when the guard takes its whole sweep; where that
+/// sweep would leave the workspace or enter a part, a joint-space way around
+/// it ([`JointSpace::way`]), as joint moves from corner to corner — each
+/// checked with the guard's checks before the first one moves. A straight
+/// move is the one request.
+///
+/// # Errors
+/// The robot's state cannot be read, or no way is found: the direct move's
+/// refusal.
+pub fn operator_way(
+    cell: &mut crate::backend::cell::Cell,
+    target: crate::geometry::Location,
+    speed_mm_s: f64,
+    kind: crate::backend::devices::MotionKind,
+) -> Result<Vec<crate::backend::devices::MoveRequest>, crate::backend::devices::DeviceError> {
+    use crate::backend::devices::{DeviceError, MoveOrigin, MoveRequest};
+    let req = operator_move(cell, target, speed_mm_s, kind);
+    let (Some(q_end), Some(limits)) = (req.joints, cell.robot.guard_limits().cloned()) else {
+        return Ok(vec![req]);
+    };
+    let state = cell.robot.state()?;
+    let model = cell.robot.model().clone();
+    let space = JointSpace::new(
+        &model,
+        crate::backend::guard::Checker::new(&model, &limits),
+        state.clone(),
     );
-    cell.robot.move_to(&req).map(|_| ())
+    match space.check(&req, &state.joints) {
+        Ok(()) => return Ok(vec![req]),
+        Err(e) if !is_way_refused(&DeviceError::Refused(e.clone())) => {
+            return Err(DeviceError::Refused(e));
+        }
+        Err(_) => {}
+    }
+    let way = space
+        .way(&state.joints, &q_end, 1)
+        .map_err(DeviceError::Refused)?;
+    let last = way.len().saturating_sub(1);
+    Ok(way
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            // The last corner is the target itself (its joints reach it).
+            let tcp = if i == last { target } else { space.tcp(q) };
+            let mut r = MoveRequest::to_joints(tcp, *q, speed_mm_s);
+            r.origin = MoveOrigin::Operator;
+            r
+        })
+        .collect())
 }
 
 /// The operator's move to a pose (the pendant's move-to, the CLI's and the

@@ -5,11 +5,12 @@
 //! the cell checks each piece's sweep for collisions with the workpieces.
 
 use crate::backend::cell::Cell;
-use crate::backend::devices::{DeviceError, MoveOrigin, MoveRequest};
-use crate::backend::guard::SafetyError;
+use crate::backend::devices::{DeviceError, MoveOrigin, MoveRequest, RobotState};
+use crate::backend::guard::{Checker, SafetyError};
 use crate::backend::procedure::{During, ProcedureContext, ProcedureError};
 use crate::geometry::{ArmConfig, Joints, Location};
 
+use super::joint_way::JointSpace;
 use super::posture::solution_in;
 
 /// Settings of a transfer.
@@ -63,6 +64,7 @@ pub fn is_way_refused(e: &DeviceError) -> bool {
         DeviceError::Refused(s) => matches!(
             s,
             SafetyError::PathUnreachable { .. }
+                | SafetyError::Collision { .. }
                 | SafetyError::ConfigurationChange { .. }
                 | SafetyError::OutsideWorkspace { .. }
                 | SafetyError::SweepOutsideWorkspace { .. }
@@ -72,10 +74,13 @@ pub fn is_way_refused(e: &DeviceError) -> bool {
 }
 
 /// Move the TCP to `target` ending at the joints `target_q` (which must
-/// reach it): straight back off, joint moves, straight approach.
+/// reach it): straight back off, a joint-space way (the direct joint move,
+/// or one around what the direct move would hit: [`JointSpace::way`]),
+/// straight approach. Every piece is checked with the guard's checks, each
+/// from where the one before ends, before the first one moves.
 ///
 /// # Errors
-/// STOP, abort, or a move the cell refuses with every clearance tried.
+/// STOP, abort, or no way the guard takes with any clearance tried.
 pub fn transfer(
     cell: &mut Cell,
     ctx: &mut dyn ProcedureContext,
@@ -85,10 +90,58 @@ pub fn transfer(
     what: &str,
 ) -> Result<TransferReport, ProcedureError> {
     let state = cell.robot.state().during("reading the robot's joints")?;
+    let plan = plan_transfer(cell, &state, target, target_q, p, what)?;
+    let mut moves = 0;
+    for req in &plan.moves {
+        ctx.checkpoint()?;
+        cell.robot
+            .move_to(req)
+            .during(&format!("moving to {what} (in joint space)"))?;
+        moves += 1;
+    }
+    let joints = cell
+        .robot
+        .state()
+        .during("reading the robot's joints")?
+        .joints;
+    Ok(TransferReport {
+        moves,
+        clearance_mm: plan.clearance_mm,
+        joints,
+    })
+}
+
+/// A transfer planned and checked as a whole, not yet moved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransferPlan {
+    /// The moves, in order.
+    pub moves: Vec<MoveRequest>,
+    /// The clearance used on the way out and in (mm).
+    pub clearance_mm: f64,
+}
+
+/// Plan the transfer from `state` to `target` at `target_q`: the moves, each
+/// checked with the guard's checks from where the one before ends, and the
+/// first with the cell (which may know more: the simulator its parts, a
+/// controller its own limits). Nothing moves.
+///
+/// # Errors
+/// The last refusal, when no clearance gives a way the guard takes, or no
+/// backed-off pose in the configuration of `target_q`; a cell that cannot
+/// be asked.
+pub fn plan_transfer(
+    cell: &mut Cell,
+    state: &RobotState,
+    target: &Location,
+    target_q: &Joints,
+    p: &TransferParams,
+    what: &str,
+) -> Result<TransferPlan, ProcedureError> {
     let model = cell.robot.model().clone();
+    let limits = cell.robot.guard_limits().cloned().unwrap_or_default();
+    let space = JointSpace::new(&model, Checker::new(&model, &limits), state.clone());
     let tool_inv = state.tool.inverse();
     let config = ArmConfig::of(&model, target_q);
-    let mut moves = 0;
     let mut last_refusal: Option<DeviceError> = None;
     for clearance in [p.clearance_mm, p.clearance_mm / 2.0, 0.0] {
         let up_from = state.tcp * Location::translation(0.0, 0.0, -clearance);
@@ -104,11 +157,6 @@ pub fn transfer(
         {
             continue;
         }
-        // Check every piece before the first one moves.
-        let mut plan: Vec<MoveRequest> = Vec::new();
-        if clearance > 0.0 {
-            plan.push(request(up_from, None, p, false));
-        }
         let from_q = if clearance > 0.0 {
             match solution_in(
                 &model,
@@ -122,37 +170,40 @@ pub fn transfer(
         } else {
             state.joints
         };
-        for (tcp, q) in joint_pieces(&model, &state.tool, &from_q, &q_up, p) {
-            plan.push(request(tcp, Some(q), p, true));
+        let way = match space.way(&from_q, &q_up, 1) {
+            Ok(way) => way,
+            Err(e) => {
+                last_refusal = Some(DeviceError::Refused(e));
+                continue;
+            }
+        };
+        let mut plan: Vec<MoveRequest> = Vec::new();
+        if clearance > 0.0 {
+            plan.push(request(up_from, None, p, false));
+        }
+        let mut corner = from_q;
+        for q in &way {
+            for (tcp, qp) in joint_pieces(&model, &state.tool, &corner, q, p) {
+                plan.push(request(tcp, Some(qp), p, true));
+            }
+            corner = *q;
         }
         if clearance > 0.0 {
             plan.push(request(*target, None, p, false));
         }
-        match check_first(cell, &plan) {
-            Ok(()) => {}
-            Err(e) if is_way_refused(&e) => {
-                last_refusal = Some(e);
-                continue;
+        let checked = check_all(&space, &model, &tool_inv, &state.joints, &plan)
+            .map_err(DeviceError::Refused)
+            .and_then(|()| check_first(cell, &plan));
+        match checked {
+            Ok(()) => {
+                return Ok(TransferPlan {
+                    moves: plan,
+                    clearance_mm: clearance,
+                });
             }
+            Err(e) if is_way_refused(&e) => last_refusal = Some(e),
             Err(e) => return Err(ProcedureError::device(format!("moving to {what}"), e)),
         }
-        for req in &plan {
-            ctx.checkpoint()?;
-            cell.robot
-                .move_to(req)
-                .during(&format!("moving to {what} (in joint space)"))?;
-            moves += 1;
-        }
-        let joints = cell
-            .robot
-            .state()
-            .during("reading the robot's joints")?
-            .joints;
-        return Ok(TransferReport {
-            moves,
-            clearance_mm: clearance,
-            joints,
-        });
     }
     Err(match last_refusal {
         Some(e) => ProcedureError::device(format!("moving to {what} in joint space"), e),
@@ -160,6 +211,31 @@ pub fn transfer(
             "no way to {what} in {config}: the backed-off pose is out of reach"
         )),
     })
+}
+
+/// Every move of `plan` checked with the guard's checks, each from the
+/// joints the one before ends at (`from` first).
+fn check_all(
+    space: &JointSpace<'_>,
+    model: &crate::geometry::RobotModel,
+    tool_inv: &Location,
+    from: &Joints,
+    plan: &[MoveRequest],
+) -> Result<(), SafetyError> {
+    let mut q = *from;
+    for req in plan {
+        space.check(req, &q)?;
+        q = match req.joints {
+            Some(end) => end,
+            None => model
+                .inverse_nearest(&(req.target * *tool_inv), &q)
+                .map_err(|reason| SafetyError::PathUnreachable {
+                    at_percent: 100.0,
+                    reason,
+                })?,
+        };
+    }
+    Ok(())
 }
 
 /// Does the straight TCP line from `from` (joints `q`) to `to` stay inside
@@ -238,10 +314,9 @@ fn joint_pieces(
 }
 
 /// Check the first piece with the cell before anything moves (the cell's
-/// `check_move` knows only the robot's present state). The later pieces are
-/// joint interpolations between postures inside the limits and the straight
-/// approach the posture was chosen for; the guard checks each again before
-/// it moves, so a refusal there stops the robot backed off, clear of the part.
+/// `check_move` knows only the robot's present state; the guard's checks of
+/// every piece ran before, in [`check_all`]). The guard checks each again
+/// before it moves.
 fn check_first(cell: &mut Cell, plan: &[MoveRequest]) -> Result<(), DeviceError> {
     match plan.first() {
         Some(first) => cell.robot.check_move(first),

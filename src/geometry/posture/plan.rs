@@ -72,6 +72,22 @@ pub enum PostureError {
         /// What stops it there (the joint and its value, or the wrist).
         detail: String,
     },
+    /// A pose the arm reaches, but outside the cell's workspace box.
+    #[error(
+        "pose {index} puts the TCP at {axis} = {value_mm:.1} mm, outside the workspace [{min_mm:.1}, {max_mm:.1}] mm"
+    )]
+    OutsideWorkspace {
+        /// The pose (0-based).
+        index: usize,
+        /// "x", "y" or "z".
+        axis: &'static str,
+        /// The TCP's coordinate.
+        value_mm: f64,
+        /// Lower bound.
+        min_mm: f64,
+        /// Upper bound.
+        max_mm: f64,
+    },
 }
 
 impl PostureError {
@@ -79,7 +95,9 @@ impl PostureError {
     #[must_use]
     pub fn pose_index(&self) -> usize {
         match self {
-            Self::Unreachable { index, .. } | Self::NoCommonConfiguration { index, .. } => *index,
+            Self::Unreachable { index, .. }
+            | Self::NoCommonConfiguration { index, .. }
+            | Self::OutsideWorkspace { index, .. } => *index,
         }
     }
 }
