@@ -17,6 +17,24 @@ use crate::geometry::{Joints, Location, RobotModel};
 /// Angle steps when a tilt does not fit (deg).
 const REDUCE_STEP_DEG: f64 = 2.0;
 
+/// How far the poses of a calibration drift from the planned ones (mm): each
+/// iteration re-centres the pose on the seam and corrects the tool, by up to
+/// a millimetre or two (SPEC §2.1's assumed tools are off by about 1 mm).
+const DRIFT_MM: f64 = 3.0;
+
+/// Every pose is planned shifted by [`DRIFT_MM`] along each world axis too,
+/// so a later iteration's pose set is inside the posture the pre-flight
+/// chose (issue 23: "xA −12° is not reachable in the planned configuration"
+/// after 5 motions, at a placement near the edge of reach).
+const DRIFT_SHIFTS_MM: [[f64; 3]; 6] = [
+    [DRIFT_MM, 0.0, 0.0],
+    [-DRIFT_MM, 0.0, 0.0],
+    [0.0, DRIFT_MM, 0.0],
+    [0.0, -DRIFT_MM, 0.0],
+    [0.0, 0.0, DRIFT_MM],
+    [0.0, 0.0, -DRIFT_MM],
+];
+
 /// The pose set: the centred pose, then ±θ about x, y and z of it.
 #[must_use]
 pub fn pose_set(base: &Location, theta_deg: [f64; 3]) -> Vec<Location> {
@@ -77,22 +95,32 @@ pub fn fit_with_depth(
 ) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
     let mut theta = theta_deg;
     let mut adaptations = Vec::new();
-    let with_depth = |poses: Vec<Location>| -> Vec<Location> {
-        if depth_mm <= 0.0 {
-            return poses;
+    // Pose i of the set stays at index i (its name); after the seven come
+    // the ends of its scan, and every one of those shifted by the drift
+    // (`owner` says whose each is).
+    let expand = |poses: Vec<Location>| -> (Vec<Location>, Vec<usize>) {
+        let mut all: Vec<(Location, usize)> = poses.iter().copied().zip(0..).collect();
+        if depth_mm > 0.0 {
+            for (i, p) in poses.iter().enumerate() {
+                all.push((p.shift(0.0, 0.0, -depth_mm), i));
+                all.push((p.shift(0.0, 0.0, depth_mm), i));
+            }
         }
-        // Pose i of the set stays at index i (its name), its scan ends after.
-        let ends: Vec<Location> = poses
-            .iter()
-            .flat_map(|p| [p.shift(0.0, 0.0, -depth_mm), p.shift(0.0, 0.0, depth_mm)])
-            .collect();
-        poses.into_iter().chain(ends).collect()
+        let anchors = all.clone();
+        for (p, i) in anchors {
+            for d in DRIFT_SHIFTS_MM {
+                all.push((p.shift(d[0], d[1], d[2]), i));
+            }
+        }
+        all.into_iter().unzip()
     };
     loop {
-        let poses = with_depth(pose_set(base, theta));
-        let n = 7;
+        let (poses, owner) = expand(pose_set(base, theta));
         match plan_posture_keeping(model, tool, &poses, reference, Chain::Star) {
-            Ok(plan) => {
+            Ok(mut plan) => {
+                // The joints of the seven poses; the margin is the worst of all.
+                plan.joints.truncate(7);
+                plan.worst_pose = owner.get(plan.worst_pose).copied().unwrap_or(0);
                 for axis in Axis::ALL {
                     let (was, now) = (theta_deg[axis.index()], theta[axis.index()]);
                     if now < was {
@@ -105,11 +133,8 @@ pub fn fit_with_depth(
                 return Ok((theta, Preflight { plan, adaptations }));
             }
             Err(reason) => {
-                // A scan end stands for the pose it belongs to.
-                let i = match reason.pose_index() {
-                    i if i < n => i,
-                    i => (i - n) / 2,
-                };
+                // A scan end or a drifted copy stands for its pose.
+                let i = owner.get(reason.pose_index()).copied().unwrap_or(0);
                 let give_up = |reason| {
                     Box::new(PreflightError {
                         what: format!("{} ({} method)", pose_name(i, theta_deg), method.name()),
