@@ -564,9 +564,19 @@ fn replay_exit_codes_follow_the_verdict() {
     let fail = replay(Some("0,3,0"));
     assert_eq!(fail.status.code(), Some(3), "{}", stderr(&fail));
     assert!(stderr(&fail).contains("replay: fail"), "{}", stderr(&fail));
-    let lost = replay(Some("0,0,30"));
+    // zs points into the surface: 30 mm above the part the seam is out of view.
+    let lost = replay(Some("0,0,-30"));
     assert_eq!(lost.status.code(), Some(5), "{}", stderr(&lost));
     assert!(stderr(&lost).contains("seam lost"), "{}", stderr(&lost));
+    // 30 mm into the part the laser nozzle would pass within the guard's
+    // clearance of the plate: refused before anything moves, naming both.
+    let into = replay(Some("0,0,30"));
+    assert_eq!(into.status.code(), Some(1), "{}", stderr(&into));
+    let e = stderr(&into);
+    assert!(
+        e.contains("laser nozzle") && e.contains("sine plate") && e.contains("keep-out"),
+        "{e}"
+    );
 }
 
 // 6. Messages ------------------------------------------------------------

@@ -391,3 +391,50 @@ fn calibrate_timing_over_the_program() {
     assert!((num("offset_ms") - truth_ms).abs() < 0.5, "{v}");
     assert!(num("sigma_ms") <= 0.2, "{v}");
 }
+
+/// Issue 22's sensor TCP calibration over the program, best method, without
+/// noise, against the same calibration in-process: the calibrated tools
+/// agree within 2 µm. The PC's guard holds the cell's parts (the scenario's
+/// description, as an integrator's cell file would give them): the program,
+/// like a real controller, knows none and accepts a move into the plates,
+/// which stopped this calibration at pose 1 of 27 before the guard had them.
+/// Real time (the best method's pre-flight asks `CHECK` for every candidate
+/// pose) and a CPU core for the interpreter: outside the default run.
+#[test]
+#[ignore = "real time, a CPU core for several minutes"]
+fn calibrate_tcp_over_the_program_matches_in_process() {
+    let _serial = one_at_a_time();
+    let p = seampilot::backend::tcp::TcpParams {
+        method: seampilot::backend::tcp::TcpMethod::Best,
+        verify: false,
+        ..seampilot::backend::tcp::TcpParams::default()
+    };
+    let local = seampilot::sim::monte_carlo::tcp_on_sim(
+        support::scenarios::paper(NoisePreset::None),
+        1,
+        &p,
+    )
+    .expect("in-process");
+    let sim = SimCell::new(
+        support::scenarios::paper(NoisePreset::None),
+        TimeMode::Virtual,
+    );
+    let mut config = VplusDeviceConfig::default();
+    config.interpreter.statement_us = 5;
+    let mut pc = vplus_pty_cell(sim, &shipped_program(), &config, timings()).expect("serves");
+    let start = pc.cell.layout.calibration_start;
+    seampilot::sim::monte_carlo::operator_to(&mut pc.cell, ToolKind::Sensor, start, "start")
+        .expect("to the plates");
+    let mut ctx = seampilot::backend::procedure::RecordingContext::quiet(pc.cell.stop.clone());
+    let t0 = Instant::now();
+    let over = seampilot::backend::tcp::calibrate_tcp(&mut pc.cell, &mut ctx, &p)
+        .expect("calibrates over the program");
+    let a = Location::from_array(over.calibration.calibrated_tool);
+    let b = Location::from_array(local.calibration.calibrated_tool);
+    eprintln!(
+        "over the program in {:.0} s: {a} against {b} in-process ({:.2} µm apart)",
+        t0.elapsed().as_secs_f64(),
+        a.distance_mm(&b) * 1e3
+    );
+    assert!(a.distance_mm(&b) <= 2e-3, "{a} vs {b}");
+}

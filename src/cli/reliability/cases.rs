@@ -338,9 +338,17 @@ pub(super) fn cases() -> Vec<Case> {
             crate::cli::exit::REPLAY_FAIL,
         ),
         (
+            // zs points into the surface: −30 is 30 mm above the part.
             "replay displaced 30 mm up (seam lost → exit 5)",
-            "0,0,30",
+            "0,0,-30",
             crate::cli::exit::REPLAY_SEAM_LOST,
+        ),
+        (
+            // 30 mm into the part: the laser nozzle would pass 1.4 mm over
+            // the plate, inside the guard's 2 mm keep-out clearance.
+            "replay displaced 30 mm into the part (refused before it moves → exit 1)",
+            "0,0,30",
+            crate::cli::exit::ERROR,
         ),
     ] {
         let mut c = case(name, &[], &[]);
