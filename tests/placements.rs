@@ -205,3 +205,31 @@ fn the_guard_refuses_the_collision_over_the_serial_description_too() {
     assert_eq!(toml::to_string(&back).expect("serialize"), text);
     assert!(back.validate().is_ok());
 }
+
+#[test]
+fn from_here_with_the_sensor_yawed_up_to_30_degrees_the_best_method_calibrates() {
+    // Issue 23: `--from-here` failed part way ("seam lost at pose k/27")
+    // when the operator jogged with a yaw of 15° or more about zs. With the
+    // seam's direction measured first (what `--from-here` asks for), the
+    // paper's noise and every yaw up to 30° either way give the truth.
+    for yaw_deg in [15.0, -20.0, 30.0] {
+        let sim = SimCell::new(paper(NoisePreset::Paper), TimeMode::Virtual);
+        let mut cell = sim.cell();
+        let start = cell.layout.calibration_start.expect("plates") * Location::rz(yaw_deg);
+        operator_to(&mut cell, ToolKind::Sensor, Some(start), "jogged start").expect("there");
+        let mut ctx = RecordingContext::quiet(cell.stop.clone());
+        let p = TcpParams {
+            method: TcpMethod::Best,
+            verify: false,
+            align_to_seam: true,
+            ..TcpParams::default()
+        };
+        let r = seampilot::backend::tcp::calibrate_tcp(&mut cell, &mut ctx, &p)
+            .unwrap_or_else(|e| panic!("yaw {yaw_deg}°: {e}"));
+        let e = r.calibration.error_um.expect("simulated");
+        assert!(
+            e.iter().all(|v| v.abs() < 40.0),
+            "yaw {yaw_deg}°: error {e:?} µm"
+        );
+    }
+}

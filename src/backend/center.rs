@@ -114,3 +114,87 @@ pub fn center_on_seam(
         p.max_steps, p.tol_mm, p.tol_rho_deg
     )))
 }
+
+/// Where [`align_with_seam`] left the TCP.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Aligned {
+    /// Centred on the seam, xs along it (world).
+    pub location: Location,
+    /// The turn about zs made in all (deg).
+    pub yaw_deg: f64,
+    /// Moves made.
+    pub moves: usize,
+}
+
+/// How far each side along xs the seam's direction is measured (mm).
+pub const ALIGN_REACH_MM: f64 = 10.0;
+/// Below this the seam's direction is taken as found (deg).
+const ALIGN_TOL_DEG: f64 = 0.5;
+
+/// Turn the TCP about zs until xs runs along the seam, and centre it there.
+/// One reading cannot see the seam's direction in the sensor's plane (ρs is
+/// the surface's tilt about xs), so it is measured: at ±`ALIGN_REACH_MM`
+/// along xs the seam's ys differs by `2·d·tan ψ`, ψ the seam's angle from
+/// xs; the TCP turns by ψ and centres again, until |ψ| < 0.5°. An operator
+/// who jogged the sensor to the seam with a yaw of up to 30° (issue 23,
+/// `--from-here`) starts the calibration with xs along the seam, as SPEC
+/// §2.1's procedure assumes.
+///
+/// # Errors
+/// As [`center_on_seam`]; seam lost at either side.
+pub fn align_with_seam(
+    cell: &mut Cell,
+    ctx: &mut dyn ProcedureContext,
+    p: &CenterParams,
+) -> Result<Aligned, ProcedureError> {
+    let mut c = center_on_seam(cell, ctx, p)?;
+    let mut moves = c.steps;
+    let mut yaw_deg = 0.0;
+    for _ in 0..4 {
+        let mut ys = [0.0; 2];
+        for (k, side) in [1.0, -1.0].into_iter().enumerate() {
+            let at = c.location * Location::translation(side * ALIGN_REACH_MM, 0.0, 0.0);
+            ctx.checkpoint()?;
+            cell.robot
+                .move_to(&MoveRequest::linear(at, p.speed_mm_s))
+                .during("measuring the seam's direction")?;
+            moves += 1;
+            let reading = cell
+                .sensor
+                .read_averaged(p.samples)
+                .during("reading the sensor")?;
+            ctx.emit(ProcedureEvent::Reading {
+                label: "align with the seam".into(),
+                tcp: at,
+                reading,
+            });
+            ys[k] = reading
+                .point
+                .filter(SeamPoint::is_finite)
+                .ok_or_else(|| ProcedureError::SeamLost {
+                    during: format!(
+                        "measuring the seam's direction {ALIGN_REACH_MM:.0} mm along xs: turn the sensor so that xs runs along the seam"
+                    ),
+                })?
+                .ys_mm;
+        }
+        let psi_deg = (ys[0] - ys[1]).atan2(2.0 * ALIGN_REACH_MM).to_degrees();
+        let turned = c.location * Location::rz(psi_deg);
+        ctx.checkpoint()?;
+        cell.robot
+            .move_to(&MoveRequest::linear(turned, p.speed_mm_s))
+            .during("turning xs along the seam")?;
+        moves += 1;
+        yaw_deg += psi_deg;
+        c = center_on_seam(cell, ctx, p)?;
+        moves += c.steps;
+        if psi_deg.abs() < ALIGN_TOL_DEG {
+            break;
+        }
+    }
+    Ok(Aligned {
+        location: c.location,
+        yaw_deg,
+        moves,
+    })
+}

@@ -107,6 +107,10 @@ pub struct TcpParams {
     /// Verification band ±ε (µm); `None`: 3.5·√(2·Δr² + tol²/3 + Δs²/samples),
     /// tol being center on seam's tolerance.
     pub verify_band_um: Option<f64>,
+    /// Before the pre-flight, turn xs along the seam and centre there
+    /// (`center::align_with_seam`): for a start an operator jogged to, whose
+    /// yaw about zs may be off by tens of degrees (`--from-here`).
+    pub align_to_seam: bool,
 }
 
 impl Default for TcpParams {
@@ -131,6 +135,7 @@ impl Default for TcpParams {
             verify_steps: 7,
             verify_samples: 8,
             verify_band_um: None,
+            align_to_seam: false,
         }
     }
 }
@@ -312,6 +317,17 @@ fn body(
     let alpha = cell.sensor.info().alpha_deg;
     let t0 = cell.now_s();
     let mut motion = Motion::start(cell, p.speed_mm_s)?;
+    if p.align_to_seam {
+        let a = crate::backend::center::align_with_seam(cell, ctx, &p.center)?;
+        motion.moves += a.moves;
+        motion.resync(cell)?;
+        ctx.emit(ProcedureEvent::Log {
+            message: format!(
+                "xs turned {:+.1}° about zs to run along the seam ({} moves)",
+                a.yaw_deg, a.moves
+            ),
+        });
+    }
     let start = motion.at;
     // Pre-flight: the whole pose set in one posture before the first move
     // (angles reduced symmetrically where the placement asks, and said).

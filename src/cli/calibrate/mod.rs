@@ -219,6 +219,10 @@ impl CalibrateTcpArgs {
         if self.no_verify {
             p.verify = false;
         }
+        // A start the operator jogged to: find the seam's direction first.
+        if self.from_here {
+            p.align_to_seam = true;
+        }
         Ok(p)
     }
 }
