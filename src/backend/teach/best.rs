@@ -79,7 +79,7 @@ pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
         Finish::End {
             reason: TeachEnd::SeamLost | TeachEnd::LengthLimit | TeachEnd::Unreachable,
             ..
-        } if ends > 1 => match end_stops(s, &mut basis, ends, END_MARGIN_MM) {
+        } if ends > 1 && !s.off_seam => match end_stops(s, &mut basis, ends, END_MARGIN_MM) {
             // The end stops stop where the seam does; their own end is not news.
             Ok(())
             | Err(Finish::End {
@@ -165,8 +165,12 @@ fn run_inner(
         if let Err(refused) = s.move_to(target, *basis, "moving to the next seam pose") {
             // Near a joint limit a noisy tilt can push the predicted pose out
             // of reach: keep the last orientation there (the sensor still
-            // sees the seam within its incidence limit) before giving up.
-            let last = s.taught.last().map(|t| t.location);
+            // sees the seam within its incidence limit) before giving up —
+            // a small step from the last stop, so only while the arm is
+            // still there (a manoeuvre refused part way leaves it in joint
+            // space, hundreds of millimetres off: issue 23's "automatic step
+            // of 904 mm").
+            let last = s.taught.last().map(|t| t.location).filter(|_| !s.off_seam);
             let fallback = last.map(|l| Location::from_parts(target.position(), *l.rotation()));
             match (refused, fallback) {
                 (

@@ -28,6 +28,7 @@ pub mod accuracy;
 pub mod best;
 pub mod fit;
 pub mod journal;
+pub mod manoeuvre;
 pub mod moving;
 pub mod predict;
 pub mod replay;

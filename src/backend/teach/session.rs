@@ -3,11 +3,12 @@
 //! location to the path, the journal and the event stream in one go.
 
 use super::journal::{JournalWriter, Manoeuvre};
+use super::manoeuvre;
 use super::{TaughtPoint, TeachEnd, TeachParams};
 use crate::backend::cell::Cell;
 use crate::backend::devices::{DeviceError, MoveRequest, SeamPoint, SeamReading};
 use crate::backend::procedure::{ProcedureContext, ProcedureError, ProcedureEvent};
-use crate::geometry::{ArmConfig, Location, Margin};
+use crate::geometry::{ArmConfig, Location};
 
 /// How a teaching loop stops.
 #[derive(Debug)]
@@ -57,7 +58,16 @@ pub(crate) struct Session<'a> {
     pub manoeuvres: Vec<Manoeuvre>,
     /// What a teach on the move used (speeds, clock, reports).
     pub on_the_move: Option<super::moving::MoveSummary>,
+    /// A manoeuvre was refused part way: the arm stands somewhere on its way
+    /// in joint space, not at the last location, so nothing may be asked of
+    /// it as a small step from there (issue 23: the best method's retry with
+    /// the last orientation asked for an "automatic step of 904 mm").
+    pub off_seam: bool,
 }
+
+/// A joint that moved more than this during a refused manoeuvre means the
+/// arm left the seam (deg).
+const MOVED_DEG: f64 = 0.01;
 
 impl<'a> Session<'a> {
     pub(crate) fn new(
@@ -77,6 +87,7 @@ impl<'a> Session<'a> {
             readings: 0,
             manoeuvres: Vec::new(),
             on_the_move: None,
+            off_seam: false,
         }
     }
 
@@ -112,11 +123,16 @@ impl<'a> Session<'a> {
     }
 
     /// The straight way to `target` was refused (a joint runs out of range,
-    /// or the line needs a configuration change): back off along −zs, take
-    /// the configuration with the most room at the target in joint space,
-    /// come back — recorded in the journal so replay does the same here.
-    /// Teaching ends *Unreachable* only where no configuration reaches it.
-    fn reconfigure(
+    /// or the line passes the wrist singularity): back off along −zs, move in
+    /// joint space into the configuration [`manoeuvre::candidates`] prefers —
+    /// room at the target and over the seam predicted beyond it, then the
+    /// shortest way — and come back, recorded in the journal so replay does
+    /// the same here. Where the cell refuses a configuration's way before
+    /// anything moved, the next is tried. Teaching ends *Unreachable* where
+    /// no configuration reaches the target, or where a way was refused part
+    /// way ([`Self::off_seam`] then says the arm is no longer where teaching
+    /// left it).
+    pub(crate) fn reconfigure(
         &mut self,
         target: Location,
         refusal: &DeviceError,
@@ -127,29 +143,75 @@ impl<'a> Session<'a> {
                 Finish::from_procedure(ProcedureError::device("reading the joints", e))
             })?;
         let model = self.cell.robot.model().clone();
-        let flange = target * state.tool.inverse();
-        let from = ArmConfig::of(&model, &state.joints);
-        let Some(q) =
-            crate::backend::motion::best_solution(&model, &flange, &state.joints).filter(|q| {
-                Margin::of(&model, q).score_deg() >= crate::backend::motion::MIN_MARGIN_DEG
-            })
-        else {
+        let tool_inv = state.tool.inverse();
+        let ahead: Vec<Location> = self
+            .seam_beyond(&target)
+            .iter()
+            .map(|l| *l * tool_inv)
+            .collect();
+        let choices = manoeuvre::candidates(&model, &(target * tool_inv), &ahead, &state.joints);
+        if choices.is_empty() {
             return Err(Finish::end(
                 TeachEnd::Unreachable,
                 format!("{what} at {target}: no arm configuration reaches it ({refusal})"),
             ));
-        };
+        }
         let params = crate::backend::motion::TransferParams::automatic(self.params.speed_mm_s);
-        let r = crate::backend::motion::transfer(self.cell, self.ctx, &target, &q, &params, what)
-            .map_err(|e| match e {
-            ProcedureError::Stopped | ProcedureError::Aborted => Finish::from_procedure(e),
-            e => Finish::end(
-                TeachEnd::Unreachable,
-                format!("{what} at {target}: {refusal}; re-configuring failed: {e}"),
+        let mut refused = Vec::new();
+        for c in &choices {
+            match crate::backend::motion::transfer(
+                self.cell, self.ctx, &target, &c.joints, &params, what,
+            ) {
+                Ok(r) => return self.journal_manoeuvre(&state.joints, r, refusal),
+                Err(e @ (ProcedureError::Stopped | ProcedureError::Aborted)) => {
+                    return Err(Finish::from_procedure(e));
+                }
+                Err(e) => {
+                    let moved = self.cell.robot.state().map_or(true, |now| {
+                        (0..6).any(|j| (now.joints[j] - state.joints[j]).abs() > MOVED_DEG)
+                    });
+                    refused.push(format!("{}: {e}", c.config));
+                    if moved {
+                        self.off_seam = true;
+                        break;
+                    }
+                }
+            }
+        }
+        Err(Finish::end(
+            TeachEnd::Unreachable,
+            format!(
+                "{what} at {target}: {refusal}; re-configuring failed: {}",
+                refused.join("; ")
             ),
-        })?;
+        ))
+    }
+
+    /// The seam predicted 2, 4, 6 and 8 mm beyond `target` (from the
+    /// locations taught): what a new configuration must be able to go on to.
+    fn seam_beyond(&self, target: &Location) -> Vec<Location> {
+        let Some(last) = self.taught.last() else {
+            return Vec::new();
+        };
+        let d0 = super::predict::step_along(&last.location, target);
+        let window = self.params.options.predict_window_mm;
+        [2.0, 4.0, 6.0, 8.0]
+            .iter()
+            .filter_map(|d| super::predict::predict_next(&self.taught, d0 + d, window))
+            .collect()
+    }
+
+    /// A manoeuvre done: logged, journalled, counted.
+    fn journal_manoeuvre(
+        &mut self,
+        before: &crate::geometry::Joints,
+        r: crate::backend::motion::TransferReport,
+        refusal: &DeviceError,
+    ) -> Result<(), Finish> {
+        let model = self.cell.robot.model();
+        let from = ArmConfig::of(model, before);
+        let to = ArmConfig::of(model, &r.joints);
         self.moves += r.moves;
-        let to = ArmConfig::of(&model, &r.joints);
         let m = Manoeuvre {
             before_location: self.taught.len(),
             from_config: from.to_string(),
