@@ -292,6 +292,8 @@ struct Stream {
     limit: (SpeedLimit, f64),
     /// The look-ahead allowed last, and the arc length then (mm).
     allowed_mm: (f64, f64),
+    /// The arc length of the last re-configuration (mm).
+    manoeuvre_at_mm: Option<f64>,
 }
 
 pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
@@ -316,6 +318,7 @@ pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
         slowed: SlowedMm::default(),
         limit: (SpeedLimit::Start, 0.0),
         allowed_mm: (lookahead_mm(MIN_SPEED_MM_S, accel_of(s)), 0.0),
+        manoeuvre_at_mm: None,
     };
     let finish = match run_inner(s, start, &mut st) {
         Err(f) => f,
@@ -518,15 +521,120 @@ fn queue_ahead(s: &mut Session<'_>, st: &mut Stream, accel: f64) -> Result<(), F
     };
     match s.cell.robot.path(&req) {
         Ok(()) => Ok(()),
-        Err(e) if is_out_of_reach(&e) => Err(Finish::end(
-            TeachEnd::Unreachable,
-            format!(
-                "the path ahead {:.1} mm along the taught path: {e}",
-                s.arc_mm()
-            ),
-        )),
+        Err(e) if crate::backend::motion::is_way_refused(&e)
+            && st.basis.is_some_and(|b| b.is_valid()) =>
+        {
+            manoeuvre(s, st, &req, &e)
+        }
+        Err(e) if is_out_of_reach(&e) => last_orientation(s, st, &req).map_err(|again| {
+            Finish::end(
+                TeachEnd::Unreachable,
+                format!(
+                    "the path ahead {:.1} mm along the taught path: {e}; with the last orientation: {again}",
+                    s.arc_mm()
+                ),
+            )
+        }),
         Err(e) => Err(fault("queueing the path ahead", e)),
     }
+}
+
+/// The best method's rule where a predicted pose is out of reach: the same
+/// positions with the last stored location's orientation (the sensor still
+/// sees the seam within its incidence limit), so a tilt the fit
+/// extrapolated — near a joint's limit, or from the first millimetres'
+/// short fit — does not end teaching where the seam itself is reachable.
+fn last_orientation(
+    s: &mut Session<'_>,
+    st: &mut Stream,
+    req: &PathRequest,
+) -> Result<(), crate::backend::devices::DeviceError> {
+    let Some(last) = s.taught.last().map(|t| t.location) else {
+        return Err(crate::backend::devices::DeviceError::Unsupported(
+            "nothing taught".into(),
+        ));
+    };
+    let waypoints: Vec<Location> = req
+        .waypoints
+        .iter()
+        .map(|w| Location::from_parts(w.position(), *last.rotation()))
+        .collect();
+    let retry = PathRequest {
+        waypoints,
+        ..req.clone()
+    };
+    s.cell.robot.path(&retry)?;
+    st.last_waypoint = retry.waypoints.last().copied().or(st.last_waypoint);
+    Ok(())
+}
+
+/// The path ahead was refused on its way (the wrist singularity, a joint's
+/// limit): the motion stops, the arm re-configures into the first refused
+/// waypoint as the stop-and-go methods do ([`Session::reconfigure`]:
+/// backed off, in joint space, journalled), measures the seam standing
+/// there, stores it, and the motion starts again from there. The readings
+/// the reports do not cover yet are dropped, and the pose track starts
+/// afresh: a reading must never be paired across the manoeuvre.
+fn manoeuvre(
+    s: &mut Session<'_>,
+    st: &mut Stream,
+    req: &PathRequest,
+    refusal: &crate::backend::devices::DeviceError,
+) -> Result<(), Finish> {
+    let Some(&target) = req.waypoints.first() else {
+        return Err(Finish::end(TeachEnd::Unreachable, refusal.to_string()));
+    };
+    s.cell
+        .robot
+        .stop()
+        .map_err(|e| fault("stopping for a re-configuration", e))?;
+    store_bin(s, st, true)?;
+    s.reconfigure(target, refusal, "the path ahead")?;
+    st.track = PoseTrack::new();
+    st.pending.clear();
+    st.bin.clear();
+    let samples = s.params.options.samples.max(1);
+    let reading = s.read(samples, &target)?;
+    let Some(point) = reading.point.filter(SeamPoint::is_finite) else {
+        return Err(Finish::end(
+            TeachEnd::SeamLost,
+            format!(
+                "seam lost after a re-configuration, {:.1} mm along the taught path",
+                s.arc_mm()
+            ),
+        ));
+    };
+    let measured = target * point.as_location();
+    let step = s
+        .taught
+        .last()
+        .map_or(0.0, |t| super::predict::step_along(&t.location, &measured));
+    let window = s.params.options.predict_window_mm.max(4.0);
+    let stored = stored_location(&s.taught, &measured, true, window);
+    // Through the wrist singularity the seam is taught stop and go, a
+    // manoeuvre a waypoint; each must gain seam, or teaching would turn
+    // the wrist to and fro on the spot.
+    if step < 0.2 * BIN_MM
+        && st
+            .manoeuvre_at_mm
+            .is_some_and(|at| s.arc_mm() <= at + BIN_MM)
+    {
+        return Err(Finish::end(
+            TeachEnd::Unreachable,
+            format!(
+                "the path ahead {:.1} mm along the taught path: {refusal}, and re-configuring gains no seam",
+                s.arc_mm()
+            ),
+        ));
+    }
+    s.store(stored.location, point, step)?;
+    st.basis = Some(reading);
+    st.last_seen = Some(target);
+    st.seeing = true;
+    st.last_waypoint = Some(target);
+    st.queued_mm = s.arc_mm();
+    st.manoeuvre_at_mm = Some(s.arc_mm());
+    Ok(())
 }
 
 /// The share of the field of view a reading uses: the larger of |ys| and
