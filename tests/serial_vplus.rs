@@ -438,3 +438,62 @@ fn calibrate_tcp_over_the_program_matches_in_process() {
     );
     assert!(a.distance_mm(&b) <= 2e-3, "{a} vs {b}");
 }
+
+/// Issue 22: teaching the sine plate on the move at 50 mm/s over the
+/// program (5 µs a step, as the timing test), then replaying it on the
+/// move, with the simulator's true sensor tool and clock. Real time: outside
+/// the default run, with the other real-time tests of the program in CI.
+#[test]
+#[ignore = "real time, a CPU core for about a minute"]
+fn teach_and_replay_on_the_move_over_the_program() {
+    use seampilot::backend::teach::{ReplayParams, TeachEnd, TeachParams, replay, teach};
+    let _serial = one_at_a_time();
+    let sc = support::scenarios::shipped("sine", NoisePreset::Paper);
+    let sim = SimCell::new(sc, TimeMode::Virtual);
+    let mut config = VplusDeviceConfig::default();
+    config.interpreter.statement_us = 5;
+    let mut pc = vplus_pty_cell(sim, &shipped_program(), &config, timings()).expect("serves");
+    let truth = pc.cell.truth.as_ref().expect("simulated").true_sensor_tool();
+    pc.cell.tools.sensor = truth;
+    let start = pc.cell.layout.teach_start;
+    seampilot::sim::monte_carlo::operator_to(&mut pc.cell, ToolKind::Sensor, start, "start")
+        .expect("to the seam");
+    let clock = pc.sim.world().timing.sensor_clock();
+    let p = TeachParams {
+        sensor_clock: clock,
+        ..TeachParams::on_the_move(50.0, 1.0)
+    };
+    let mut ctx = seampilot::backend::procedure::RecordingContext::quiet(pc.cell.stop.clone());
+    let r = teach(&mut pc.cell, &mut ctx, &p).expect("taught over the program");
+    let a = r.accuracy.expect("the simulator's truth");
+    eprintln!(
+        "over the program: {:.1} mm, ended {:?} ({}), {:.1} µm RMS, {:.1} µm max; {:?}",
+        r.length_mm,
+        r.ended,
+        r.end_message,
+        a.rms_um,
+        a.max_um,
+        pc.link.counters()
+    );
+    assert_eq!(r.ended, TeachEnd::SeamLost, "{}", r.end_message);
+    assert!(r.length_mm > 210.0, "{} mm of a 215.7 mm seam", r.length_mm);
+    assert!(a.rms_um <= 30.0 && a.max_um <= 80.0, "{a:?}");
+    let n = r.path.points.len();
+    let rp = ReplayParams {
+        on_the_move: true,
+        sensor_clock: clock,
+        speed_mm_s: 50.0,
+        ..ReplayParams::for_path(&r.path, ToolKind::Sensor)
+    };
+    seampilot::backend::motion::position_tool(&mut pc.cell, ToolKind::Sensor, rp.locations[0])
+        .expect("the path's start");
+    let rr = replay(&mut pc.cell, &mut ctx, &rp).expect("replayed over the program");
+    eprintln!(
+        "replay over the program: {} readings, pass {}, visited {} of {n}",
+        rr.readings.len(),
+        rr.pass,
+        rr.visited
+    );
+    assert!(rr.pass, "{}", rr.verdict);
+    assert!(rr.completed && rr.visited == n, "{} of {n}", rr.visited);
+}

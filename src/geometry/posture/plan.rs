@@ -333,7 +333,11 @@ pub fn plan_posture_in_place(
 }
 
 /// The best single solution for one pose: the configuration with the largest
-/// margin, ties to the one nearest `reference`.
+/// margin, ties to the one nearest `reference`. Margins within
+/// [`MARGIN_TIE_DEG`] are a tie: at a wrist singularity two configurations
+/// can have the same |q5| but for rounding, and the rounding must not pick a
+/// 180° swing of J1 over a turn of the wrist (issue 23's helix cell: RIGHTY
+/// beat LEFTY FLIP by 1e-15°).
 #[must_use]
 pub fn best_solution(model: &RobotModel, flange: &Location, reference: &Joints) -> Option<Joints> {
     let all = model.inverse_all(flange, reference).ok()?;
@@ -342,10 +346,16 @@ pub fn best_solution(model: &RobotModel, flange: &Location, reference: &Joints) 
             Margin::of(model, a).score_deg(),
             Margin::of(model, b).score_deg(),
         );
-        ma.total_cmp(&mb)
-            .then_with(|| distance2(b, reference).total_cmp(&distance2(a, reference)))
+        if (ma - mb).abs() <= MARGIN_TIE_DEG {
+            distance2(b, reference).total_cmp(&distance2(a, reference))
+        } else {
+            ma.total_cmp(&mb)
+        }
     })
 }
+
+/// Margins closer than this are equal when a solution is chosen (deg).
+pub const MARGIN_TIE_DEG: f64 = 1e-6;
 
 /// The arm configuration of every location of a path, as the planner takes
 /// them: one posture for as long a stretch as one posture holds (the largest
