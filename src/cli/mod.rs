@@ -33,7 +33,7 @@ mod report;
 mod screenshots;
 mod sense;
 mod sim_device;
-mod sweep;
+pub mod sweep;
 mod teach;
 mod timing;
 mod vplus;
@@ -86,8 +86,9 @@ pub enum Command {
     Replay(teach::ReplayArgs),
     /// Recover a path from the journal of an interrupted teach.
     Recover(teach::RecoverArgs),
-    /// Run a procedure at a grid of placements of its part: successes,
-    /// refusals up front, failures part way (noise off).
+    /// Run the procedures at seeded placements of the whole cell over the
+    /// robot's reach (or of one part in the front box): successes, refusals
+    /// up front, failures part way, each failure with a command that reruns it.
     WorkspaceSweep(sweep::SweepArgs),
     /// Run this binary against hostile input and conditions and judge every
     /// case (`docs/reliability.md`).

@@ -7,7 +7,7 @@
 use crate::backend::calibration::ToolCalibration;
 use crate::backend::cell::{Cell, ToolKind};
 use crate::backend::focus::{FocusParams, FocusReport, calibrate_focus};
-use crate::backend::procedure::RecordingContext;
+use crate::backend::procedure::{ProcedureError, RecordingContext};
 pub use crate::backend::tcp::monte_carlo::{McRun, McSummary, summarise};
 use crate::backend::tcp::monte_carlo::{flange_sigma, run_parallel};
 use crate::backend::tcp::{TcpParams, TcpReport, calibrate_tcp};
@@ -160,4 +160,75 @@ pub fn mc_focus(
         let r = focus_on_sim(scenario.clone(), seed + i as u64, p).map_err(|e| e.to_string())?;
         sample(&r.calibration, r.moves, r.robot_time_s, r.iterations.len())
     })
+}
+
+/// How much the robot moved while a procedure ran, counted by the simulated
+/// controller itself (its completed moves and continuous motions, and the
+/// joints before and after): a refusal is *up front* only where nothing moved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ProcedureMotion {
+    /// Moves the controller completed during the procedure (the operator's
+    /// positioning before it not counted).
+    pub moves: usize,
+    /// The joints at the end differ from those at the procedure's start (a
+    /// move halted part way completes no move but still moved the arm).
+    pub joints_changed: bool,
+}
+
+impl ProcedureMotion {
+    /// Did the robot move at all during the procedure?
+    #[must_use]
+    pub fn moved(&self) -> bool {
+        self.moves > 0 || self.joints_changed
+    }
+}
+
+/// A procedure on a fresh simulated cell of `scenario` (its own seed),
+/// started as an operator would start it (the tool of `kind` active, a joint
+/// move to the layout's start pose `start` picks), with the robot's motion
+/// during the procedure counted. The positioning's failure comes back as
+/// [`SimRunError::Positioning`] or [`SimRunError::NoStart`] with no motion.
+pub fn counted_on_sim<T>(
+    scenario: Scenario,
+    kind: ToolKind,
+    start: impl FnOnce(&crate::backend::cell::CellLayout) -> Option<Location>,
+    what: &str,
+    procedure: impl FnOnce(&mut Cell, &mut RecordingContext) -> Result<T, ProcedureError>,
+) -> (Result<T, SimRunError>, ProcedureMotion) {
+    let sim = SimCell::new(scenario, TimeMode::Virtual);
+    let mut cell = sim.cell();
+    let target = start(&cell.layout);
+    if let Err(e) = operator_to(&mut cell, kind, target, what) {
+        return (Err(e), ProcedureMotion::default());
+    }
+    let (moves0, q0) = {
+        let w = sim.world();
+        (w.moves, w.joints)
+    };
+    let mut ctx = RecordingContext::quiet(cell.stop.clone());
+    let result = procedure(&mut cell, &mut ctx).map_err(SimRunError::from);
+    let w = sim.world();
+    let motion = ProcedureMotion {
+        moves: w.moves.saturating_sub(moves0),
+        joints_changed: w.joints != q0,
+    };
+    (result, motion)
+}
+
+/// One clock calibration (`calibrate-timing`) on a fresh simulated cell of
+/// `scenario`, from the calibration start pose, with its motion counted.
+pub fn timing_on_sim(
+    scenario: Scenario,
+    p: &crate::backend::timing_cal::TimingParams,
+) -> (
+    Result<crate::backend::timing_cal::TimingReport, SimRunError>,
+    ProcedureMotion,
+) {
+    counted_on_sim(
+        scenario,
+        ToolKind::Sensor,
+        |l| l.calibration_start,
+        "calibration start pose",
+        |cell, ctx| crate::backend::timing_cal::calibrate_timing(cell, ctx, p),
+    )
 }

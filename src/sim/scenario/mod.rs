@@ -8,7 +8,8 @@
 //! format as serde reads it), `parse` (reading, and the errors that name the
 //! line and key), `validate` and `workpieces` (the checks), `shipped` (the
 //! scenarios built into the binary), `overrides` (typed changes for tests and
-//! sweeps: the noise, without editing TOML text).
+//! sweeps: the noise, without editing TOML text), `write` (a scenario back
+//! as text that reads back to the same cell).
 
 use std::path::Path;
 
@@ -21,6 +22,7 @@ mod shipped;
 mod spec;
 mod validate;
 mod workpieces;
+mod write;
 
 pub use overrides::NoiseOverride;
 pub use parse::ScenarioError;
@@ -29,6 +31,7 @@ pub use spec::{
     AnalyzerSetup, LaserSetup, Noise, NoisePreset, RobotSetup, Scenario, SensorSetup, StartPoses,
     ToolTruth,
 };
+pub use write::ScenarioWriteError;
 
 impl Scenario {
     /// Load and validate a scenario file.
