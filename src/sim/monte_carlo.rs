@@ -210,6 +210,8 @@ pub fn counted_on_sim<T>(
     let w = sim.world();
     let motion = ProcedureMotion {
         moves: w.moves.saturating_sub(moves0),
+        // Exact on purpose: any change of the joints is a motion.
+        #[allow(clippy::float_cmp)]
         joints_changed: w.joints != q0,
     };
     (result, motion)

@@ -103,14 +103,13 @@ impl Job {
             "timing" => Procedure::Timing,
             "teach" => Procedure::Teach,
             "replay" => Procedure::Replay,
-            other => bail!(
-                "--procedure must be tcp, focus, timing, teach, replay or all, not {other:?}"
-            ),
+            other => {
+                bail!("--procedure must be tcp, focus, timing, teach, replay or all, not {other:?}")
+            }
         };
         let m = match (p, method) {
-            (Procedure::Timing, _) => Method::Best,
+            (Procedure::Timing, _) | (_, "best") => Method::Best,
             (_, "paper") => Method::Paper,
-            (_, "best") => Method::Best,
             (Procedure::Teach | Procedure::Replay, "move") => Method::Move,
             (_, other) => bail!("--method {other:?} does not apply to {procedure}"),
         };
@@ -441,7 +440,7 @@ fn summarise(job: Job, results: Vec<PlacementResult>) -> SweepSummary {
             None => by_cause.push((key, 1)),
         }
     }
-    by_cause.sort_by(|a, b| b.1.cmp(&a.1));
+    by_cause.sort_by_key(|c| std::cmp::Reverse(c.1));
     SweepSummary {
         procedure: job.procedure_name().to_owned(),
         method: job.method_name().to_owned(),

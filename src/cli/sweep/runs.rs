@@ -291,7 +291,10 @@ pub fn run_calibration(sc: &Scenario, job: Job) -> RunEnd {
             )
         }
         _ => RunEnd::of(
-            timing_on_sim(sc.clone(), &crate::backend::timing_cal::TimingParams::default()),
+            timing_on_sim(
+                sc.clone(),
+                &crate::backend::timing_cal::TimingParams::default(),
+            ),
             |_| Outcome::Ok,
         ),
     }

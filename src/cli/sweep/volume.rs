@@ -391,7 +391,11 @@ pub fn random_placements(n: usize, seed: u64) -> Vec<[f64; 4]> {
 ///
 /// # Errors
 /// The scenario has no such part.
-pub fn placed_front(sc: &Scenario, part: FrontPart, placement: [f64; 4]) -> anyhow::Result<Scenario> {
+pub fn placed_front(
+    sc: &Scenario,
+    part: FrontPart,
+    placement: [f64; 4],
+) -> anyhow::Result<Scenario> {
     let [x, y, z, yaw] = placement;
     let mut s = sc.clone();
     s.start = StartPoses::default();
