@@ -358,27 +358,30 @@ pub fn sweep(base: &Scenario, cfg: &SweepConfig) -> anyhow::Result<SweepReport> 
     for (k, at) in chosen {
         let mut taught: Vec<(Method, Option<crate::backend::teach::TeachReport>)> = Vec::new();
         for (j, &job) in cfg.jobs.iter().enumerate() {
-            let (sc, text) = as_written(&placed(&base, at, job)?)?;
-            let comfortable = comfort::comfortable(&sc, job, whole_reach);
-            let end = match job.procedure {
-                Procedure::Teach => {
-                    let (r, end) = runs::run_teach(&sc, job.method);
-                    taught.push((job.method, r));
-                    end
+            let raw = placed(&base, at, job)?;
+            let (sc, text) = match as_written(&raw) {
+                Ok(written) => written,
+                // The front box's grid reaches where the scenario file's
+                // checks refuse a part (the old sweep placed it regardless):
+                // no cell can be set up there, so nothing runs.
+                Err(e) if !whole_reach => {
+                    results[j].push(PlacementResult {
+                        run: k,
+                        placement: at.clone(),
+                        comfortable: comfort::comfortable(&raw, job, whole_reach),
+                        outcome: "refused",
+                        refused_at_start: true,
+                        cause: Some(format!("the scenario's placement check: {e}")),
+                        moves: 0,
+                        verdict_pass: None,
+                        reproduce: None,
+                    });
+                    continue;
                 }
-                Procedure::Replay => {
-                    if !taught.iter().any(|(m, _)| *m == job.method) {
-                        let (r, _) = runs::run_teach(&sc, job.method);
-                        taught.push((job.method, r));
-                    }
-                    let r = taught
-                        .iter()
-                        .find(|(m, _)| *m == job.method)
-                        .and_then(|(_, r)| r.as_ref());
-                    runs::run_replay(&sc, job.method, r)
-                }
-                _ => runs::run_calibration(&sc, job),
+                Err(e) => return Err(e),
             };
+            let comfortable = comfort::comfortable(&sc, job, whole_reach);
+            let end = run_job(&sc, job, &mut taught);
             let reproduce = match (&end.outcome, &cfg.keep) {
                 (Outcome::Failed(_), Some(dir)) => {
                     // One file per placement of the whole cell (every job
@@ -427,6 +430,34 @@ pub fn sweep(base: &Scenario, cfg: &SweepConfig) -> anyhow::Result<SweepReport> 
             .map(|(job, r)| summarise(*job, r))
             .collect(),
     })
+}
+
+/// Run one job at a placed scenario; a replay reuses (or makes) the teach
+/// of its method at the same placement.
+fn run_job(
+    sc: &Scenario,
+    job: Job,
+    taught: &mut Vec<(Method, Option<crate::backend::teach::TeachReport>)>,
+) -> RunEnd {
+    match job.procedure {
+        Procedure::Teach => {
+            let (r, end) = runs::run_teach(sc, job.method);
+            taught.push((job.method, r));
+            end
+        }
+        Procedure::Replay => {
+            if !taught.iter().any(|(m, _)| *m == job.method) {
+                let (r, _) = runs::run_teach(sc, job.method);
+                taught.push((job.method, r));
+            }
+            let r = taught
+                .iter()
+                .find(|(m, _)| *m == job.method)
+                .and_then(|(_, r)| r.as_ref());
+            runs::run_replay(sc, job.method, r)
+        }
+        _ => runs::run_calibration(sc, job),
+    }
 }
 
 /// Count one job's runs.
