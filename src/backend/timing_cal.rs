@@ -153,6 +153,39 @@ fn cross(
     Ok(run)
 }
 
+/// The crossings' poses (the start and both sides) in one posture, inside
+/// the workspace, before the first motion: refused up front with a way out
+/// (issue 23: a crossing went out of reach by 2 mm after the clock
+/// calibration had started).
+fn preflight_crossing(
+    cell: &mut Cell,
+    start: &Location,
+    p: &TimingParams,
+) -> Result<(), ProcedureError> {
+    let state = cell.robot.state().during("reading the robot's joints")?;
+    let sides = [1.0, -1.0].map(|s| *start * Location::translation(0.0, s * p.half_width_mm, 0.0));
+    let poses = [*start, sides[0], sides[1]];
+    let label = |i: usize| match i {
+        0 => "the crossing's start".to_owned(),
+        1 => format!("the crossing's +{:.0} mm side", p.half_width_mm),
+        _ => format!("the crossing's -{:.0} mm side", p.half_width_mm),
+    };
+    crate::backend::motion::preflight(
+        cell.robot.model(),
+        &state.tool,
+        &poses,
+        &state.joints,
+        crate::backend::motion::Chain::Sequence,
+        &label,
+    )
+    .map_err(ProcedureError::NotPossibleHere)?;
+    if let Some(limits) = cell.robot.guard_limits() {
+        crate::backend::motion::inside_workspace(limits, &poses, &label)
+            .map_err(ProcedureError::NotPossibleHere)?;
+    }
+    Ok(())
+}
+
 /// The crossing samples of a run, paired with `clock`: the seam's world
 /// position and the TCP's velocity, both along `across` (world).
 fn samples(run: &Run, clock: &SensorClock, across: &Vector3<f64>) -> Vec<CrossingSample> {
@@ -201,6 +234,7 @@ pub fn calibrate_timing(
                 "the sensor does not stamp its readings: its clock cannot be calibrated".into(),
             ));
         }
+        preflight_crossing(cell, &start, p)?;
         let across = start.rotation().column(1).into_owned();
         let t0 = cell.now_s();
         let mut runs = Vec::new();

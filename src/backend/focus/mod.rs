@@ -227,6 +227,10 @@ pub fn calibrate_focus(
 
 const STEPS: usize = 5;
 
+/// How far a later iteration's scans may reach beyond the first's (mm),
+/// for the workspace check before the laser is armed.
+const FLOOR_DRIFT_MM: f64 = 3.0;
+
 fn step(ctx: &mut dyn ProcedureContext, index: usize, name: &str) {
     ctx.emit(ProcedureEvent::Step {
         index,
@@ -268,7 +272,7 @@ fn body(
         .state()
         .during("reading the robot's joints")?
         .joints;
-    let (used, pre) = crate::backend::tcp::preflight::fit_with_depth(
+    let (used, pre) = crate::backend::tcp::preflight::fit_clear(
         cell.robot.model(),
         &assumed,
         &start,
@@ -276,6 +280,7 @@ fn body(
         [p.theta_deg[0], p.theta_deg[1], 0.0],
         crate::backend::tcp::TcpMethod::Best,
         p.scan.coarse_range_mm,
+        cell.robot.guard_limits(),
     )
     .map_err(|mut e| {
         // The check is the TCP calibration's: say whose pose set it is.
@@ -295,7 +300,9 @@ fn body(
     // Every scan's two ends inside the workspace (the floor under the
     // analyzer), before the laser is armed.
     if let Some(limits) = cell.robot.guard_limits() {
-        let d = p.scan.coarse_range_mm;
+        // The scan's range, and the drift of a later iteration's poses
+        // (the paper method re-centres on its estimate) on top.
+        let d = p.scan.coarse_range_mm + FLOOR_DRIFT_MM;
         let ends: Vec<Location> = poses
             .iter()
             .flat_map(|q| [q.shift(0.0, 0.0, -d), q.shift(0.0, 0.0, d)])

@@ -120,17 +120,27 @@ impl Motion {
         {
             let model = cell.robot.model().clone();
             let tool = cell.robot.state().during("reading the tool")?.tool;
-            let q = crate::backend::motion::solution_in(
-                &model,
-                &(*target * tool.inverse()),
-                config,
-                &seed,
-            )
-            .ok_or_else(|| {
-                ProcedureError::Failed(format!(
-                    "{what} is not reachable in the planned configuration {config}"
-                ))
-            })?;
+            let flange = *target * tool.inverse();
+            // The planned configuration; where a later iteration's pose has
+            // drifted out of it (re-centred, the tool corrected), the one
+            // with the most room there: each pose of a rotation set is a
+            // measurement of its own, its posture does not matter to it.
+            let q = crate::backend::motion::solution_in(&model, &flange, config, &seed)
+                .or_else(|| {
+                    let q = crate::backend::motion::best_solution(&model, &flange, &seed)?;
+                    ctx.emit(ProcedureEvent::Log {
+                        message: format!(
+                            "{what}: out of the planned configuration {config}, taken in {}",
+                            ArmConfig::of(&model, &q)
+                        ),
+                    });
+                    Some(q)
+                })
+                .ok_or_else(|| {
+                    ProcedureError::Failed(format!(
+                        "{what} is not reachable in the planned configuration {config}, nor in any other"
+                    ))
+                })?;
             let r = crate::backend::motion::transfer(
                 cell,
                 ctx,

@@ -47,6 +47,34 @@ pub fn pose_set(base: &Location, theta_deg: [f64; 3]) -> Vec<Location> {
     out
 }
 
+/// The plan, or the first pose whose tool bodies enter a part.
+fn keep_clear(
+    model: &RobotModel,
+    limits: Option<&crate::model::SafetyLimits>,
+    plan: crate::backend::motion::PosturePlan,
+) -> Result<crate::backend::motion::PosturePlan, crate::backend::motion::PostureError> {
+    let Some(l) = limits else {
+        return Ok(plan);
+    };
+    for (index, q) in plan.joints.iter().enumerate() {
+        if let Some(i) = crate::model::keepout::first_intrusion(
+            &model.forward(q),
+            &l.tool_bodies,
+            &l.keep_out,
+            l.keep_out_clearance_mm,
+        ) {
+            return Err(crate::backend::motion::PostureError::Collision {
+                index,
+                detail: format!(
+                    "the {} would come {:.1} mm into the {}'s keep-out",
+                    i.body, i.depth_mm, i.part
+                ),
+            });
+        }
+    }
+    Ok(plan)
+}
+
 /// Name pose `i` of [`pose_set`].
 #[must_use]
 pub fn pose_name(i: usize, theta_deg: [f64; 3]) -> String {
@@ -93,6 +121,31 @@ pub fn fit_with_depth(
     method: TcpMethod,
     depth_mm: f64,
 ) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
+    fit_clear(
+        model, tool, base, reference, theta_deg, method, depth_mm, None,
+    )
+}
+
+/// [`fit_with_depth`] with every pose (its scan's ends and drifted copies
+/// too) at its planned joints kept clear of the cell's parts by the guard's
+/// keep-outs, where `limits` has them: a tilt whose tool bodies would enter
+/// a part is reduced as one out of reach is (issue 23: the focus
+/// calibration's −24° tilt about yA drove the sensor housing into the
+/// calibration plates beside the analyzer, part way).
+///
+/// # Errors
+/// As [`fit_with_depth`].
+#[allow(clippy::too_many_arguments)] // the pose set's description, one by one
+pub fn fit_clear(
+    model: &RobotModel,
+    tool: &Location,
+    base: &Location,
+    reference: &Joints,
+    theta_deg: [f64; 3],
+    method: TcpMethod,
+    depth_mm: f64,
+    limits: Option<&crate::model::SafetyLimits>,
+) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
     let mut theta = theta_deg;
     let mut adaptations = Vec::new();
     // Pose i of the set stays at index i (its name); after the seven come
@@ -116,7 +169,9 @@ pub fn fit_with_depth(
     };
     loop {
         let (poses, owner) = expand(pose_set(base, theta));
-        match plan_posture_keeping(model, tool, &poses, reference, Chain::Star) {
+        let planned = plan_posture_keeping(model, tool, &poses, reference, Chain::Star)
+            .and_then(|plan| keep_clear(model, limits, plan));
+        match planned {
             Ok(mut plan) => {
                 // The joints of the seven poses; the margin is the worst of all.
                 plan.joints.truncate(7);

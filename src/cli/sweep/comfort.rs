@@ -119,12 +119,30 @@ pub fn beyond_reach(sc: &Scenario, r: &TeachReport) -> bool {
     let per_mm = (u1 - u0) / w.seam_length_mm().max(1e-9);
     let model = &sc.robot.model;
     let tool_inv = sc.sensor_tool.assumed.inverse();
-    // Any of the next 2…6 mm of seam out of every configuration's reach.
-    [2.0, 4.0, 6.0].iter().any(|d| {
+    // Any of the next 2…8 mm of seam out of every configuration's reach —
+    // in its true frame, or turned by the few degrees a taught frame's
+    // orientation is uncertain by (the sensor's ρ noise is 3°): with a
+    // 250 mm tool, 3° moves the wrist by 13 mm, so a seam point whose
+    // nearby frames fall out of reach is at its edge for a sensor that must
+    // look at it from its own estimate.
+    [2.0, 4.0, 6.0, 8.0].iter().any(|d| {
         let u = (u_last + d * per_mm).min(u1);
         let c = w.eval_world(u);
         let frame = crate::sim::seam_frame(&c.p, &c.t, &c.n);
-        best_solution(model, &(frame * tool_inv), &READY)
-            .is_none_or(|q| Margin::of(model, &q).score_deg() < MIN_MARGIN_DEG)
+        let turned = [
+            Location::identity(),
+            Location::rx(EDGE_TILT_DEG),
+            Location::rx(-EDGE_TILT_DEG),
+            Location::ry(EDGE_TILT_DEG),
+            Location::ry(-EDGE_TILT_DEG),
+        ];
+        turned.iter().any(|t| {
+            best_solution(model, &(frame * *t * tool_inv), &READY)
+                .is_none_or(|q| Margin::of(model, &q).score_deg() < MIN_MARGIN_DEG)
+        })
     })
 }
+
+/// The orientation uncertainty of a taught frame the edge of reach allows
+/// for (deg).
+const EDGE_TILT_DEG: f64 = 3.0;

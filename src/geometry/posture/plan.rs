@@ -72,6 +72,14 @@ pub enum PostureError {
         /// What stops it there (the joint and its value, or the wrist).
         detail: String,
     },
+    /// A pose the arm reaches, but where a tool body enters a part.
+    #[error("pose {index} collides: {detail}")]
+    Collision {
+        /// The pose (0-based).
+        index: usize,
+        /// Which body, which part, how deep.
+        detail: String,
+    },
     /// A pose the arm reaches, but outside the cell's workspace box.
     #[error(
         "pose {index} puts the TCP at {axis} = {value_mm:.1} mm, outside the workspace [{min_mm:.1}, {max_mm:.1}] mm"
@@ -97,6 +105,7 @@ impl PostureError {
         match self {
             Self::Unreachable { index, .. }
             | Self::NoCommonConfiguration { index, .. }
+            | Self::Collision { index, .. }
             | Self::OutsideWorkspace { index, .. } => *index,
         }
     }
