@@ -453,7 +453,12 @@ fn teach_and_replay_on_the_move_over_the_program() {
     let mut config = VplusDeviceConfig::default();
     config.interpreter.statement_us = 5;
     let mut pc = vplus_pty_cell(sim, &shipped_program(), &config, timings()).expect("serves");
-    let truth = pc.cell.truth.as_ref().expect("simulated").true_sensor_tool();
+    let truth = pc
+        .cell
+        .truth
+        .as_ref()
+        .expect("simulated")
+        .true_sensor_tool();
     pc.cell.tools.sensor = truth;
     let start = pc.cell.layout.teach_start;
     seampilot::sim::monte_carlo::operator_to(&mut pc.cell, ToolKind::Sensor, start, "start")
