@@ -20,7 +20,7 @@ mod support {
 use rand::{Rng, SeedableRng};
 
 use seampilot::backend::motion::{MIN_MARGIN_DEG, best_solution, operator_move};
-use seampilot::backend::procedure::RecordingContext;
+use seampilot::backend::procedure::{ProcedureEvent, RecordingContext};
 use seampilot::backend::teach::{TeachEnd, TeachMethod, TeachParams, TeachReport, teach};
 use seampilot::backend::{Cell, ToolKind};
 use seampilot::geometry::{Location, Margin};
@@ -44,7 +44,12 @@ enum Outcome {
 
 /// `name`'s seam (the scenario's only workpiece) at `frame`, noise off.
 fn placed(name: &str, frame: Location, seed: u64) -> Scenario {
-    let mut sc = shipped(name, NoisePreset::None);
+    placed_with(name, frame, seed, NoisePreset::None)
+}
+
+/// `name`'s seam at `frame` with `noise`.
+fn placed_with(name: &str, frame: Location, seed: u64, noise: NoisePreset) -> Scenario {
+    let mut sc = shipped(name, noise);
     sc.seed = seed;
     let k = sc.start.teach_workpiece.unwrap_or_else(|| {
         sc.workpieces
@@ -98,19 +103,75 @@ fn params(method: TeachMethod, sim: &SimCell) -> TeachParams {
     }
 }
 
+/// How far the sensor's orientation strayed from the truth's seam frame
+/// (`sim::seam_frame` at the nearest true seam point: xs along the
+/// tangent, zs into the surface) over a teach (deg).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Drift {
+    /// The largest angle of the TCP at a valid reading (at a stop, or on
+    /// the move at the reading's time): the poses the robot was sent to.
+    tcp_deg: f64,
+    /// The largest angle of a stored location.
+    stored_deg: f64,
+}
+
+/// The angle of `loc` from the truth's seam frame at the seam point nearest
+/// to it (deg).
+fn off_truth_deg(cell: &Cell, loc: &Location) -> Option<f64> {
+    let near = cell.truth.as_deref()?.nearest_seam(&loc.position())?;
+    let frame = seampilot::sim::seam_frame(&near.point, &near.tangent, &near.normal);
+    Some(Location::from_parts(loc.position(), *frame.rotation()).angle_to_deg(loc))
+}
+
+/// The [`Drift`] of a teach from its events and report.
+fn drift(cell: &Cell, ctx: &RecordingContext, r: &TeachReport) -> Drift {
+    let tcp_deg = ctx
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            ProcedureEvent::Reading { tcp, reading, .. } if reading.is_valid() => {
+                off_truth_deg(cell, tcp)
+            }
+            _ => None,
+        })
+        .fold(0.0, f64::max);
+    let stored_deg = r
+        .raw
+        .iter()
+        .filter_map(|t| off_truth_deg(cell, &t.location))
+        .fold(0.0, f64::max);
+    Drift {
+        tcp_deg,
+        stored_deg,
+    }
+}
+
 /// Teach at the placement with `method` and judge the end with the truth.
 fn run(sc: Scenario, method: TeachMethod) -> (Outcome, Option<TeachReport>) {
+    let (o, r, _) = run_measured(sc, method);
+    (o, r)
+}
+
+/// [`run`], and the teach's [`Drift`].
+fn run_measured(sc: Scenario, method: TeachMethod) -> (Outcome, Option<TeachReport>, Drift) {
     let seam_mm = sc.workpieces[0].seam_length_mm();
     let (sim, mut cell) = match at_start(sc) {
         Ok(c) => c,
-        Err(e) => return (Outcome::NoStart(e), None),
+        Err(e) => return (Outcome::NoStart(e), None, Drift::default()),
     };
     let p = params(method, &sim);
-    let mut ctx = RecordingContext::quiet(cell.stop.clone());
+    let mut ctx = RecordingContext::new(cell.stop.clone());
     let r = match teach(&mut cell, &mut ctx, &p) {
         Ok(r) => r,
-        Err(e) => return (Outcome::Failed(format!("error: {e}")), None),
+        Err(e) => {
+            return (
+                Outcome::Failed(format!("error: {e}")),
+                None,
+                Drift::default(),
+            );
+        }
     };
+    let d = drift(&cell, &ctx, &r);
     // The start is 2 mm into the seam; the end stops 0.25 mm before its end.
     let whole = r.length_mm + 6.0 >= seam_mm;
     let outcome = match r.ended {
@@ -124,7 +185,7 @@ fn run(sc: Scenario, method: TeachMethod) -> (Outcome, Option<TeachReport>) {
             r.length_mm, r.end_message
         )),
     };
-    (outcome, Some(r))
+    (outcome, Some(r), d)
 }
 
 /// Does the true seam just past the last taught location lie where no
@@ -171,7 +232,8 @@ fn random_frame(rng: &mut rand_chacha::ChaCha8Rng) -> Location {
 
 /// Print what every method does at `n` random placements of each seam
 /// (`cargo test --release --test teach_placements survey -- --ignored
-/// --nocapture`): the measurement behind the tests' numbers.
+/// --nocapture`; `SURVEY_NOISE=paper` for the paper's noise): the
+/// measurement behind the tests' numbers.
 #[test]
 #[ignore = "a survey: prints counts, run by hand"]
 fn survey() {
@@ -183,16 +245,29 @@ fn survey() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1);
+    let noise = match std::env::var("SURVEY_NOISE").as_deref() {
+        Ok("paper") => NoisePreset::Paper,
+        _ => NoisePreset::None,
+    };
     for name in ["helix.toml", "sine.toml", "arc.toml"] {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut counts = [[0usize; 4]; 2];
+        let mut drifts = [0.0_f64; 2];
         for i in 0..n {
             let frame = random_frame(&mut rng);
             for (k, method) in [TeachMethod::Best, TeachMethod::Move]
                 .into_iter()
                 .enumerate()
             {
-                let (o, _) = run(placed(name, frame, seed * 1000 + i as u64), method);
+                let sc = placed_with(name, frame, seed * 1000 + i as u64, noise);
+                let (o, _, d) = run_measured(sc, method);
+                drifts[k] = drifts[k].max(d.tcp_deg);
+                if std::env::var("SURVEY_DRIFT").is_ok() {
+                    println!(
+                        "{name} #{i} {method:?}: sensor {:.2}°, stored {:.2}° from the truth's seam frame",
+                        d.tcp_deg, d.stored_deg
+                    );
+                }
                 let slot = match &o {
                     Outcome::Ok => 0,
                     Outcome::NoStart(_) => 1,
@@ -206,8 +281,8 @@ fn survey() {
             }
         }
         println!(
-            "{name}: best [ok, no start, edge, failed] = {:?}, move = {:?}",
-            counts[0], counts[1]
+            "{name} ({noise:?}): best [ok, no start, edge, failed] = {:?}, move = {:?}; the sensor at most {:.2}° (best), {:.2}° (move) from the truth's seam frame",
+            counts[0], counts[1], drifts[0], drifts[1]
         );
     }
 }
