@@ -233,3 +233,50 @@ fn from_here_with_the_sensor_yawed_up_to_30_degrees_the_best_method_calibrates()
         );
     }
 }
+
+#[test]
+fn seeded_placements_over_the_whole_reach_fail_nowhere_part_way() {
+    // The whole cell at seeded placements over the whole reach (radius
+    // 350–850 mm, any azimuth, z −700…−100, tilts ±8°), the paper's noise:
+    // the calibrations and the stop-and-go teach end ok, refused before
+    // their first motion, or (teaching) at the edge of reach — never part
+    // way. Teaching and replay on the move still fail part way at some
+    // placements (docs/workspace.md) and are not asserted here.
+    use seampilot::cli::sweep::{Job, NoiseChoice, Placements, SweepConfig, sweep};
+    let mut jobs = Vec::new();
+    for (procedure, method) in [
+        ("tcp", "paper"),
+        ("tcp", "best"),
+        ("focus", "paper"),
+        ("focus", "best"),
+        ("timing", "best"),
+        ("teach", "best"),
+    ] {
+        jobs.extend(Job::parse(procedure, method).expect("job"));
+    }
+    let cfg = SweepConfig {
+        placements: Placements::Full(8),
+        jobs,
+        noise: NoiseChoice::Paper,
+        seed: 23,
+        only: None,
+        keep: None,
+        progress: false,
+    };
+    let r = sweep(&paper(NoisePreset::Paper), &cfg).expect("swept");
+    for s in &r.sweeps {
+        let failed: Vec<String> = s
+            .results
+            .iter()
+            .filter(|p| p.outcome == "failed")
+            .map(|p| format!("run {}: {}", p.run, p.cause.as_deref().unwrap_or("")))
+            .collect();
+        assert!(failed.is_empty(), "{} {}: {failed:#?}", s.procedure, s.method);
+        assert_eq!(s.ok + s.refused + s.edge_of_reach, s.placements, "{s:?}");
+        if s.procedure != "focus" {
+            // Focus's comfort is judged on the posture alone; a part beside
+            // the analyzer may still refuse a comfortable placement up front.
+            assert_eq!(s.comfortable_ok, s.comfortable, "{} {}", s.procedure, s.method);
+        }
+    }
+}
