@@ -43,6 +43,9 @@ pub const WAYPOINT_MM: f64 = 2.0;
 /// points turn the next fit further): without the cap that loop ran away
 /// to 50° a waypoint, which the guard refuses.
 pub const MAX_TURN_DEG_PER_MM: f64 = 6.0;
+/// Readings in a row at rest, with no position report, after which a
+/// teach on the move whose queue ran dry ends (2 s of a 200 Hz stream).
+const STALL_READINGS: usize = 400;
 /// Teaching ends when the seam has been lost for this much travel (mm).
 pub const LOST_MM: f64 = 1.5;
 /// The furthest the queued path may stray from the seam where it curves or
@@ -395,6 +398,8 @@ fn run_inner(
     st.basis = Some(SeamReading::valid(s.cell.now_s(), start.point));
     st.queued_mm = s.arc_mm();
     s.moves += 1;
+    // Readings in a row with the arm at rest and no report coming.
+    let mut idle = 0_usize;
     loop {
         s.checkpoint()?;
         if let Some(f) = s.length_reached() {
@@ -426,7 +431,18 @@ fn run_inner(
         if let Some(f) = lost(s, st) {
             return Err(f);
         }
-        if !reports.progress.moving && st.pending.is_empty() && reports.poses.is_empty() {
+        idle = if !reports.progress.moving && reports.poses.is_empty() {
+            idle + 1
+        } else {
+            0
+        };
+        // At rest with readings that no report will ever pair (the track
+        // was reset by a manoeuvre): without this the loop read on for
+        // ever, its pending readings growing (a sweep run took 23 GB).
+        let stalled = idle > STALL_READINGS;
+        if stalled
+            || (!reports.progress.moving && st.pending.is_empty() && reports.poses.is_empty())
+        {
             // The queue ran dry without the seam ending: nothing more could be
             // predicted (queue_ahead ends teaching when that happens), or the
             // robot was stopped from outside.
