@@ -271,12 +271,21 @@ fn seeded_placements_over_the_whole_reach_fail_nowhere_part_way() {
             .filter(|p| p.outcome == "failed")
             .map(|p| format!("run {}: {}", p.run, p.cause.as_deref().unwrap_or("")))
             .collect();
-        assert!(failed.is_empty(), "{} {}: {failed:#?}", s.procedure, s.method);
+        assert!(
+            failed.is_empty(),
+            "{} {}: {failed:#?}",
+            s.procedure,
+            s.method
+        );
         assert_eq!(s.ok + s.refused + s.edge_of_reach, s.placements, "{s:?}");
         if s.procedure != "focus" {
             // Focus's comfort is judged on the posture alone; a part beside
             // the analyzer may still refuse a comfortable placement up front.
-            assert_eq!(s.comfortable_ok, s.comfortable, "{} {}", s.procedure, s.method);
+            assert_eq!(
+                s.comfortable_ok, s.comfortable,
+                "{} {}",
+                s.procedure, s.method
+            );
         }
     }
 }
