@@ -431,18 +431,11 @@ fn run_inner(
         if let Some(f) = lost(s, st) {
             return Err(f);
         }
-        idle = if !reports.progress.moving && reports.poses.is_empty() {
-            idle + 1
-        } else {
-            0
-        };
-        // At rest with readings that no report will ever pair (the track
-        // was reset by a manoeuvre): without this the loop read on for
-        // ever, its pending readings growing (a sweep run took 23 GB).
-        let stalled = idle > STALL_READINGS;
-        if stalled
-            || (!reports.progress.moving && st.pending.is_empty() && reports.poses.is_empty())
-        {
+        let at_rest = !reports.progress.moving && reports.poses.is_empty();
+        idle = if at_rest { idle + 1 } else { 0 };
+        // At rest with readings no report will pair: else it read on for
+        // ever, its pending readings growing (a survey took 23 GB).
+        if idle > STALL_READINGS || (at_rest && st.pending.is_empty()) {
             // The queue ran dry without the seam ending: nothing more could be
             // predicted (queue_ahead ends teaching when that happens), or the
             // robot was stopped from outside.
