@@ -340,13 +340,22 @@ fn body(
         TcpMethod::Paper => p.theta_deg,
         TcpMethod::Best => p.plan.limits_deg,
     };
-    let (used, pre) = preflight::fit(
+    // The paper method's tilts kept clear of the cell's parts too (a tilt
+    // that would drive the nozzle into the plates is reduced up front); the
+    // best method's planner leaves out the candidates the guard refuses.
+    let keep_out = match p.method {
+        TcpMethod::Paper => cell.robot.guard_limits(),
+        TcpMethod::Best => None,
+    };
+    let (used, pre) = preflight::fit_clear(
         cell.robot.model(),
         &assumed,
         &start,
         &reference,
         angles,
         p.method,
+        0.0,
+        keep_out,
     )
     .map_err(ProcedureError::NotPossibleHere)?;
     ctx.emit(ProcedureEvent::Progress {

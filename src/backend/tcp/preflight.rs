@@ -285,6 +285,70 @@ mod tests {
     use crate::geometry::Margin;
 
     #[test]
+    fn a_tilt_that_would_drive_a_tool_body_into_a_part_is_reduced_up_front() {
+        use crate::model::{KeepOut, KeepOutShape, SafetyLimits, ToolBody};
+        let model = RobotModel::rx90();
+        let tool = Location::translation(0.0, 0.0, 250.0);
+        // The TCP on a plate's surface, pointing down; a nozzle 60 mm to the
+        // side of the tool axis ends 30 mm above the TCP. Tilted about xA by
+        // θ its tip comes 60·sin θ − 30·cos θ below the TCP: into the plate
+        // from about 26.6°, inside the 2 mm clearance (and the 3 mm drift)
+        // from about 20°.
+        let base = Location::trans(600.0, 0.0, -200.0, 0.0, 180.0, 0.0);
+        let limits = SafetyLimits {
+            tool_bodies: vec![ToolBody {
+                name: "nozzle".into(),
+                tip_mm: [0.0, 60.0, 220.0],
+            }],
+            keep_out: vec![KeepOut {
+                name: "plate".into(),
+                frame: Location::translation(600.0, 0.0, -200.0),
+                shape: KeepOutShape::Box {
+                    min_mm: [-300.0, -300.0, -50.0],
+                    max_mm: [300.0, 300.0, 0.0],
+                },
+            }],
+            ..SafetyLimits::default()
+        };
+        let theta = [30.0, 20.0, 20.0];
+        let q0 = [0.0, -60.0, 150.0, 0.0, 0.0, 0.0];
+        let free = fit_clear(
+            &model,
+            &tool,
+            &base,
+            &q0,
+            theta,
+            TcpMethod::Paper,
+            0.0,
+            None,
+        )
+        .expect("reachable");
+        assert_eq!(free.0, theta, "without the part nothing is reduced");
+        let (used, pre) = fit_clear(
+            &model,
+            &tool,
+            &base,
+            &q0,
+            theta,
+            TcpMethod::Paper,
+            0.0,
+            Some(&limits),
+        )
+        .expect("fits with a smaller tilt");
+        assert!(used[0] < 24.0 && used[0] >= 15.0, "{used:?}");
+        assert_eq!(&used[1..], &theta[1..]);
+        assert!(pre.adaptations.iter().any(|a| a.contains("xA")), "{pre:?}");
+        // Independently: at the angle used, both tilts keep the nozzle's tip
+        // above the plate by more than the clearance.
+        for sign in [1.0, -1.0] {
+            let pose = base * Axis::X.rotation(sign * used[0]);
+            let tip =
+                (pose * tool.inverse()).transform_point(&nalgebra::Vector3::new(0.0, 60.0, 220.0));
+            assert!(tip.z > -200.0 + 2.0, "{sign}: tip at z {:.2}", tip.z);
+        }
+    }
+
+    #[test]
     fn a_tilt_that_does_not_fit_is_reduced_symmetrically_and_said() {
         let model = RobotModel::rx90();
         let tool = Location::translation(0.0, 0.0, 250.0);
