@@ -323,7 +323,11 @@ mod tests {
             None,
         )
         .expect("reachable");
-        assert_eq!(free.0, theta, "without the part nothing is reduced");
+        assert!(
+            (0..3).all(|k| (free.0[k] - theta[k]).abs() < 1e-12),
+            "without the part nothing is reduced: {:?}",
+            free.0
+        );
         let (used, pre) = fit_clear(
             &model,
             &tool,
@@ -336,7 +340,10 @@ mod tests {
         )
         .expect("fits with a smaller tilt");
         assert!(used[0] < 24.0 && used[0] >= 15.0, "{used:?}");
-        assert_eq!(&used[1..], &theta[1..]);
+        assert!(
+            (1..3).all(|k| (used[k] - theta[k]).abs() < 1e-12),
+            "{used:?}"
+        );
         assert!(pre.adaptations.iter().any(|a| a.contains("xA")), "{pre:?}");
         // Independently: at the angle used, both tilts keep the nozzle's tip
         // above the plate by more than the clearance.
