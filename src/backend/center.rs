@@ -75,16 +75,8 @@ pub fn center_on_seam(
         .tcp;
     for step in 0..=p.max_steps {
         ctx.checkpoint()?;
-        let reading = cell
-            .sensor
-            .read_averaged(p.samples)
-            .during("reading the sensor")?;
-        ctx.emit(ProcedureEvent::Reading {
-            label: "center on seam".into(),
-            tcp: loc,
-            reading,
-        });
-        let Some(point) = reading.point.filter(SeamPoint::is_finite) else {
+        let (reading, point) = read_at(cell, ctx, p, "center on seam", loc)?;
+        let Some(point) = point else {
             return Err(ProcedureError::SeamLost {
                 during: format!("while centering on the seam (step {step})"),
             });
@@ -113,6 +105,27 @@ pub fn center_on_seam(
         "center on seam did not settle within {} corrections (tolerance {} mm, {}°): the seam may be noisier than the tolerance allows",
         p.max_steps, p.tol_mm, p.tol_rho_deg
     )))
+}
+
+/// One averaged reading with the TCP at `tcp`, emitted as `label`, and its
+/// point when valid.
+fn read_at(
+    cell: &mut Cell,
+    ctx: &mut dyn ProcedureContext,
+    p: &CenterParams,
+    label: &str,
+    tcp: Location,
+) -> Result<(crate::backend::devices::SeamReading, Option<SeamPoint>), ProcedureError> {
+    let reading = cell
+        .sensor
+        .read_averaged(p.samples)
+        .during("reading the sensor")?;
+    ctx.emit(ProcedureEvent::Reading {
+        label: label.to_owned(),
+        tcp,
+        reading,
+    });
+    Ok((reading, reading.point.filter(SeamPoint::is_finite)))
 }
 
 /// Where [`align_with_seam`] left the TCP.
@@ -159,18 +172,8 @@ pub fn align_with_seam(
                 .move_to(&MoveRequest::linear(at, p.speed_mm_s))
                 .during("measuring the seam's direction")?;
             moves += 1;
-            let reading = cell
-                .sensor
-                .read_averaged(p.samples)
-                .during("reading the sensor")?;
-            ctx.emit(ProcedureEvent::Reading {
-                label: "align with the seam".into(),
-                tcp: at,
-                reading,
-            });
-            ys[k] = reading
-                .point
-                .filter(SeamPoint::is_finite)
+            ys[k] = read_at(cell, ctx, p, "align with the seam", at)?
+                .1
                 .ok_or_else(|| ProcedureError::SeamLost {
                     during: format!(
                         "measuring the seam's direction {ALIGN_REACH_MM:.0} mm along xs: turn the sensor so that xs runs along the seam"

@@ -248,12 +248,16 @@ pub fn operator_way(
         crate::backend::guard::Checker::new(&model, &limits),
         state.clone(),
     );
-    match space.check(&req, &state.joints) {
-        Ok(()) => return Ok(vec![req]),
-        Err(e) if !is_way_refused(&DeviceError::Refused(e.clone())) => {
-            return Err(DeviceError::Refused(e));
+    if let Err(e) = space
+        .check(&req, &state.joints)
+        .map_err(DeviceError::Refused)
+    {
+        // Only a refused way is planned around (not a speed, a fault, …).
+        if !is_way_refused(&e) {
+            return Err(e);
         }
-        Err(_) => {}
+    } else {
+        return Ok(vec![req]);
     }
     let way = space
         .way(&state.joints, &q_end, 1)
