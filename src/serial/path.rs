@@ -4,15 +4,52 @@
 //! end comes back as `D id`/`X id`; the position reports (`P`) the reader
 //! queued are handed over by [`SerialRobot::path_reports`]. A path that
 //! falls silent is asked about with `LAST`, and stopped when it stays so.
+//!
+//! The lines are not sent one round trip at a time: over the V+ program a
+//! `PATH` reply takes 28 ms (median) behind the stream, so a waypoint every
+//! 2 mm at 50 mm/s — 25 a second — kept the PC waiting 70 % of the time,
+//! readings piled up and the arm ran dry. Up to [`IN_FLIGHT`] lines are on
+//! the line unanswered; their answers are taken in order as they come. A
+//! path's waypoints wait on the PC ([`AHEAD`]) so the controller never holds
+//! more than it has room for. An `ERR` or a lost answer that comes after
+//! the call that queued it stops the path.
 
+use std::collections::VecDeque;
 use std::sync::mpsc::{Receiver, TryRecvError};
 use std::time::{Duration, Instant};
 
-use super::link::MotionEvent;
-use super::protocol::{MotionOutcome, Request};
+use super::link::{Answer, MotionEvent};
+use super::protocol::{MotionOutcome, ReplyBody, Request};
 use super::robot::{Resolution, SerialRobot, pose};
 use crate::backend::devices::{DeviceError, PathProgress, PathReports, PathRequest};
 use crate::geometry::Location;
+
+/// `PATH` lines on the line at once, unanswered: about 500 bytes, well
+/// inside any serial input buffer, and four round trips' worth of waypoints
+/// in one round trip.
+pub const IN_FLIGHT: usize = 4;
+/// Waypoints the PC lets the controller hold beyond the one the position
+/// reports put the arm at (`docs/protocol.md`: a controller takes at least
+/// this many; the shipped V+ program's ring takes 63).
+pub const AHEAD: usize = 32;
+
+/// A `PATH` line sent and not yet answered.
+struct InFlight {
+    line: Request,
+    /// Its waypoint's index, if it has one.
+    waypoint: Option<u32>,
+    seq: u16,
+    answer: Receiver<Answer>,
+    sent: Instant,
+    /// Times it was sent before this one.
+    retries: u32,
+}
+
+/// A `PATH` line waiting on the PC for room on the controller.
+struct Waiting {
+    line: Request,
+    waypoint: Option<u32>,
+}
 
 /// The path in progress, as the PC knows it.
 pub(super) struct PathState {
@@ -28,6 +65,18 @@ pub(super) struct PathState {
     queued_to: Location,
     /// Length of the waypoints queued (mm).
     length_mm: f64,
+    /// The length to each waypoint queued, by index (mm).
+    to_waypoint_mm: Vec<f64>,
+    /// Lines sent and not yet answered, oldest first.
+    in_flight: VecDeque<InFlight>,
+    /// Lines not sent yet, oldest first.
+    waiting: VecDeque<Waiting>,
+    /// Waypoints sent so far.
+    sent: u32,
+    /// Waypoints whose `OK` has come.
+    answered: u32,
+    /// Waypoints behind the arm when it last came to rest (a `D`).
+    rest_floor: u32,
     /// Travelled so far, by the reports (mm).
     travelled_mm: f64,
     /// The last report: (controller time, TCP).
@@ -46,7 +95,20 @@ impl std::fmt::Debug for PathState {
             .field("id", &self.id)
             .field("next", &self.next)
             .field("ended", &self.ended)
+            .field("in_flight", &self.in_flight.len())
+            .field("waiting", &self.waiting.len())
             .finish_non_exhaustive()
+    }
+}
+
+impl PathState {
+    /// Waypoints the reports put the arm past (conservative: a blended
+    /// corner is shorter than the polyline, so fewer are counted).
+    fn passed(&self) -> u32 {
+        let n = self
+            .to_waypoint_mm
+            .partition_point(|&l| l <= self.travelled_mm);
+        u32::try_from(n).unwrap_or(u32::MAX).max(self.rest_floor)
     }
 }
 
@@ -62,10 +124,13 @@ impl SerialRobot {
         }
         // A path that has come to rest (or failed) is over: this starts a new one.
         self.poll_path_end()?;
-        if self.path.as_ref().is_none_or(|p| p.ended) {
+        let fresh = self.path.as_ref().is_none_or(|p| p.ended);
+        if fresh {
             if req.waypoints.is_empty() {
                 return Ok(());
             }
+            // The path before, come to rest: no line of it is awaited.
+            self.forget_path();
             let here = self.current_tcp()?;
             let sh = &self.link().sh;
             let id = sh.next_seq();
@@ -78,6 +143,12 @@ impl SerialRobot {
                 ended: false,
                 queued_to: here,
                 length_mm: 0.0,
+                to_waypoint_mm: Vec::new(),
+                in_flight: VecDeque::new(),
+                waiting: VecDeque::new(),
+                sent: 0,
+                answered: 0,
+                rest_floor: 0,
                 travelled_mm: 0.0,
                 last: None,
                 speed_mm_s: 0.0,
@@ -85,7 +156,6 @@ impl SerialRobot {
                 asked: Instant::now(),
             });
         }
-        let sh = &self.link.sh;
         let Some(p) = self.path.as_mut() else {
             return Ok(());
         };
@@ -97,20 +167,153 @@ impl SerialRobot {
             waypoint: waypoint.map(pose),
         };
         if req.waypoints.is_empty() {
-            return sh.request(&line(p.next, None)).map(|_| ());
+            let l = line(p.next, None);
+            p.waiting.push_back(Waiting {
+                line: l,
+                waypoint: None,
+            });
         }
         for w in &req.waypoints {
-            if let Err(e) = sh.request(&line(p.next, Some(w))) {
-                if p.next == 0 {
-                    // Nothing of it was queued: no motion to wait for.
-                    sh.forget_motion(p.id);
-                    self.path = None;
-                }
-                return Err(e);
-            }
+            let l = line(p.next, Some(w));
+            p.waiting.push_back(Waiting {
+                line: l,
+                waypoint: Some(p.next),
+            });
             p.next += 1;
             p.length_mm += (w.position() - p.queued_to.position()).norm();
+            p.to_waypoint_mm.push(p.length_mm);
             p.queued_to = *w;
+        }
+        if fresh {
+            // Waypoint 0 starts the arm: its refusal (E-stop, not enabled,
+            // another motion running, out of range) is this call's.
+            if let Err(e) = self.start_path() {
+                self.forget_path();
+                return Err(e);
+            }
+        }
+        self.pump_path()
+    }
+
+    /// Send the new path's first line and wait for its answer.
+    fn start_path(&mut self) -> Result<(), DeviceError> {
+        let Some(p) = self.path.as_mut() else {
+            return Ok(());
+        };
+        let Some(first) = p.waiting.pop_front() else {
+            return Ok(());
+        };
+        self.link.sh.request(&first.line)?;
+        p.sent += 1;
+        p.answered += 1;
+        Ok(())
+    }
+
+    /// Take the answers that have come, in order, then send what waits as
+    /// far as [`IN_FLIGHT`] and [`AHEAD`] allow. A refusal or an answer lost
+    /// for good stops the arm: the path it is on is not the one the PC
+    /// planned.
+    fn pump_path(&mut self) -> Result<(), DeviceError> {
+        if let Err(e) = self.take_answers() {
+            self.link.sh.send_stop();
+            self.forget_path();
+            return Err(e);
+        }
+        let sh = &self.link.sh;
+        let Some(p) = self.path.as_mut() else {
+            return Ok(());
+        };
+        let passed = p.passed();
+        while p.in_flight.len() < IN_FLIGHT
+            && let Some(front) = p.waiting.front()
+        {
+            if front.waypoint.is_some() && p.sent.saturating_sub(passed) as usize >= AHEAD {
+                break;
+            }
+            let (seq, answer) = match sh.send_unanswered(&front.line) {
+                Ok(x) => x,
+                Err(e) => {
+                    self.forget_path();
+                    return Err(e);
+                }
+            };
+            let Some(w) = p.waiting.pop_front() else {
+                break;
+            };
+            if w.waypoint.is_some() {
+                p.sent += 1;
+                // More waypoints after a `D`: the controller starts the
+                // path again from where it stopped.
+                p.ended = false;
+            }
+            p.in_flight.push_back(InFlight {
+                line: w.line,
+                waypoint: w.waypoint,
+                seq,
+                answer,
+                sent: Instant::now(),
+                retries: 0,
+            });
+        }
+        Ok(())
+    }
+
+    /// The answers of the lines in flight that have come, oldest first. A
+    /// line whose answer does not come within the reply timeout is sent
+    /// again with every line after it (idempotent by `id` and `k`: the
+    /// controller answers `ERR 1` to a waypoint after a lost one, and that
+    /// answer is dropped with the rest).
+    fn take_answers(&mut self) -> Result<(), DeviceError> {
+        let sh = &self.link.sh;
+        let Some(p) = self.path.as_mut() else {
+            return Ok(());
+        };
+        let timeout = sh.reply_timeout();
+        while let Some(front) = p.in_flight.front() {
+            match front.answer.try_recv() {
+                Ok(Answer::Body(ReplyBody::Ok(_), _)) => {
+                    sh.observe_reply(front.sent.elapsed());
+                    if front.waypoint.is_some() {
+                        p.answered += 1;
+                    }
+                    p.in_flight.pop_front();
+                }
+                Ok(Answer::Body(ReplyBody::Err { code, message }, _)) => {
+                    let k = front
+                        .waypoint
+                        .map_or_else(String::new, |k| format!(" (waypoint {k})"));
+                    return Err(match sh.remote(code, &message) {
+                        DeviceError::Remote { code, message } => DeviceError::Remote {
+                            code,
+                            message: format!("{message}{k}"),
+                        },
+                        e => e,
+                    });
+                }
+                Ok(Answer::Down) | Err(TryRecvError::Disconnected) => {
+                    return Err(sh.disconnected());
+                }
+                Err(TryRecvError::Empty) if front.sent.elapsed() < timeout => return Ok(()),
+                Err(TryRecvError::Empty) => {
+                    sh.stats.count_timeout();
+                    sh.observe_timeout();
+                    if front.retries >= sh.timings.retries {
+                        return Err(DeviceError::Timeout {
+                            what: format!("PATH ({} attempts) on {}", front.retries + 1, sh.port),
+                            after_s: front.sent.elapsed().as_secs_f64(),
+                        });
+                    }
+                    for f in &mut p.in_flight {
+                        sh.forget_reply(f.seq);
+                        sh.stats.count_retry();
+                        let (seq, answer) = sh.send_unanswered(&f.line)?;
+                        f.seq = seq;
+                        f.answer = answer;
+                        f.sent = Instant::now();
+                        f.retries += 1;
+                    }
+                }
+            }
         }
         Ok(())
     }
@@ -145,6 +348,13 @@ impl SerialRobot {
             }
             p.last = Some((q.t_s, q.tcp));
         }
+        self.pump_path()?;
+        let Some(p) = self.path.as_ref() else {
+            return Ok(PathReports {
+                poses,
+                progress: PathProgress::default(),
+            });
+        };
         Ok(PathReports {
             poses,
             progress: PathProgress {
@@ -165,12 +375,9 @@ impl SerialRobot {
             return Ok(());
         }
         match p.events.try_recv() {
-            Ok(MotionEvent::End(MotionOutcome::Done { .. })) => {
-                p.ended = true;
-                Ok(())
-            }
+            Ok(MotionEvent::End(MotionOutcome::Done { .. })) => self.path_done(),
             Ok(MotionEvent::End(MotionOutcome::Failed { code, message })) => {
-                self.path = None;
+                self.forget_path();
                 Err(self.link.sh.remote(code, &message))
             }
             Ok(MotionEvent::Down) | Err(TryRecvError::Disconnected) => {
@@ -178,6 +385,53 @@ impl SerialRobot {
                 Err(self.link.sh.disconnected())
             }
             Err(TryRecvError::Empty) => Ok(()),
+        }
+    }
+
+    /// The path's `D`: at rest at the last waypoint the controller had. It
+    /// may be a pause: waypoints that reached the controller while it was
+    /// ending the path (its last look at them came before they did), and
+    /// those still to be sent, start it again under the same id
+    /// (docs/protocol.md). With nothing left to send, `LAST` says which: it
+    /// is read after every line in flight.
+    fn path_done(&mut self) -> Result<(), DeviceError> {
+        if let Err(e) = self.take_answers() {
+            self.link.sh.send_stop();
+            self.forget_path();
+            return Err(e);
+        }
+        let Some(p) = self.path.as_mut() else {
+            return Ok(());
+        };
+        // At rest: every waypoint answered before the `D` is behind the arm
+        // or starts it again, so it takes no room ahead.
+        p.rest_floor = p.answered;
+        p.heard = Instant::now();
+        if !p.waiting.is_empty() {
+            self.link.sh.stats.count_path_restart();
+            return Ok(());
+        }
+        let id = p.id;
+        match self.resolve(id) {
+            Ok(Resolution::Running) => {
+                self.link.sh.stats.count_path_restart();
+                Ok(())
+            }
+            Ok(Resolution::Ended(MotionOutcome::Failed { code, message }, _)) => {
+                self.forget_path();
+                Err(self.link.sh.remote(code, &message))
+            }
+            Ok(Resolution::Ended(MotionOutcome::Done { .. }, _) | Resolution::NotReceived) => {
+                if let Some(p) = self.path.as_mut() {
+                    p.ended = true;
+                }
+                Ok(())
+            }
+            Err(e) => {
+                self.link.sh.send_stop();
+                self.forget_path();
+                Err(e)
+            }
         }
     }
 
@@ -247,6 +501,9 @@ impl SerialRobot {
     pub(super) fn forget_path(&mut self) {
         if let Some(p) = self.path.take() {
             self.link.sh.forget_motion(p.id);
+            for f in &p.in_flight {
+                self.link.sh.forget_reply(f.seq);
+            }
         }
     }
 }

@@ -347,6 +347,27 @@ impl Shared {
         lock(&self.motions).remove(&seq);
     }
 
+    /// Send `req` under a new sequence number without waiting: its answer
+    /// comes on the returned receiver (forget it with [`Self::forget_reply`]).
+    pub(super) fn send_unanswered(
+        &self,
+        req: &Request,
+    ) -> Result<(u16, mpsc::Receiver<Answer>), DeviceError> {
+        if !self.is_up() {
+            return Err(self.disconnected());
+        }
+        let seq = self.next_seq();
+        let body = req
+            .encode(seq)
+            .map_err(|e| DeviceError::Protocol(format!("{e} on {}", self.port)))?;
+        let rx = self.expect_reply(seq);
+        if let Err(e) = self.send(&body) {
+            self.forget_reply(seq);
+            return Err(e);
+        }
+        Ok((seq, rx))
+    }
+
     /// One request: sent, and — if idempotent — sent again under a new
     /// sequence number after each timeout, up to `retries` times. Returns the
     /// fields after `OK`.

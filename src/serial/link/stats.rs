@@ -25,6 +25,7 @@ pub struct LinkStats {
     pub(super) heartbeats_missed: AtomicU64,
     pub(super) stops_sent: AtomicU64,
     pub(super) unclaimed_motion_ends: AtomicU64,
+    pub(super) path_restarts: AtomicU64,
     pub(super) disconnects: AtomicU64,
     pub(super) reconnects: AtomicU64,
     pub(super) reconnect_attempts: AtomicU64,
@@ -69,6 +70,10 @@ pub struct LinkCounters {
     pub stops_sent: u64,
     /// Motion ends nobody waited for.
     pub unclaimed_motion_ends: u64,
+    /// A path's `D` that was a pause: waypoints that came while it ended
+    /// started it again under the same id.
+    #[serde(default)]
+    pub path_restarts: u64,
     /// Times the line failed.
     pub disconnects: u64,
     /// Times it was opened again.
@@ -86,6 +91,16 @@ impl LinkStats {
     /// One more request without a reply.
     pub(in crate::serial) fn count_timeout(&self) {
         Self::bump(&self.timeouts);
+    }
+
+    /// One more request sent again.
+    pub(in crate::serial) fn count_retry(&self) {
+        Self::bump(&self.retries);
+    }
+
+    /// One more path that went on after its `D`.
+    pub(in crate::serial) fn count_path_restart(&self) {
+        Self::bump(&self.path_restarts);
     }
 
     /// The counters now.
@@ -111,6 +126,7 @@ impl LinkStats {
             heartbeats_missed: g(&self.heartbeats_missed),
             stops_sent: g(&self.stops_sent),
             unclaimed_motion_ends: g(&self.unclaimed_motion_ends),
+            path_restarts: g(&self.path_restarts),
             disconnects: g(&self.disconnects),
             reconnects: g(&self.reconnects),
             reconnect_attempts: g(&self.reconnect_attempts),

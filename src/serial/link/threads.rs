@@ -14,7 +14,8 @@ use super::{
 };
 use crate::backend::devices::DeviceError;
 use crate::serial::protocol::{
-    self, ClockReply, Frame, Incoming, InfoReply, LineReader, PROTOCOL_VERSION, ReplyBody, Request,
+    self, ClockReply, Frame, Incoming, InfoReply, LineReader, MotionOutcome, PROTOCOL_VERSION,
+    ReplyBody, Request,
 };
 
 impl Shared {
@@ -124,7 +125,20 @@ impl Shared {
             Incoming::Sample(sample) => self.push_sample(sample),
             Incoming::Position(p) => self.push_position(&p),
             Incoming::MotionEnd { seq, outcome } => {
-                let waiter = lock(&self.motions).remove(&seq);
+                // A path's `D` keeps its waiter: waypoints that reached the
+                // controller while it was ending the path start it again
+                // under the same id, and that run ends with its own line.
+                let waiter = {
+                    let mut motions = lock(&self.motions);
+                    match motions.get(&seq) {
+                        Some((tx, MotionKindOnLine::Path))
+                            if matches!(outcome, MotionOutcome::Done { .. }) =>
+                        {
+                            Some((tx.clone(), MotionKindOnLine::Path))
+                        }
+                        _ => motions.remove(&seq),
+                    }
+                };
                 // Every sample after a motion's end was taken at standstill;
                 // the ones before it are of no use to anyone who waited —
                 // except on a path, where each is paired by its stamp.
