@@ -459,6 +459,14 @@ pub trait Robot: Send {
         None
     }
 
+    /// How long the PC takes to hear where the arm is and to get a command
+    /// to it: a request's round trip on the line as measured so far (s); 0
+    /// in process. Planning on the move keeps its queue this much further
+    /// ahead.
+    fn line_delay_s(&self) -> f64 {
+        0.0
+    }
+
     /// The controller's status (enable, E-stop, moving, fault), as cheaply
     /// as the cell can say it: over the line the status the heartbeat and
     /// the status events keep, without a request.
@@ -516,6 +524,9 @@ impl<R: Robot + ?Sized> Robot for Box<R> {
     }
     fn guard_limits(&self) -> Option<&crate::model::cell::SafetyLimits> {
         (**self).guard_limits()
+    }
+    fn line_delay_s(&self) -> f64 {
+        (**self).line_delay_s()
     }
     fn status(&mut self) -> Result<RobotStatus, DeviceError> {
         (**self).status()

@@ -612,6 +612,10 @@ impl<R: Robot> Robot for SafetyGuard<R> {
         Some(&self.limits)
     }
 
+    fn line_delay_s(&self) -> f64 {
+        self.inner.line_delay_s()
+    }
+
     fn check_move(&mut self, req: &MoveRequest) -> Result<(), DeviceError> {
         let state = self.inner.state()?;
         self.check(req, &state).map_err(DeviceError::Refused)?;

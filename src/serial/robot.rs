@@ -370,6 +370,10 @@ impl Robot for SerialRobot {
         self.send_path(req)
     }
 
+    fn line_delay_s(&self) -> f64 {
+        self.link.reply_time().0.unwrap_or(0.0)
+    }
+
     fn path_reports(&mut self) -> Result<PathReports, DeviceError> {
         self.take_path_reports()
     }

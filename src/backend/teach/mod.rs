@@ -30,6 +30,7 @@ pub mod fit;
 pub mod journal;
 pub mod manoeuvre;
 pub mod moving;
+pub mod pipeline;
 pub mod predict;
 pub mod replay;
 pub mod replay_move;

@@ -30,6 +30,9 @@ use crate::backend::procedure::{ProcedureError, ProcedureEvent};
 use crate::backend::timing::PoseTrack;
 use crate::geometry::Location;
 
+use super::pipeline::curvature_lookahead_mm;
+pub use super::pipeline::{lookahead_mm, speed_for_curvature, speed_for_lookahead};
+
 /// Readings closer together than this along the seam are averaged into one
 /// stored location (mm).
 pub const BIN_MM: f64 = 0.5;
@@ -86,59 +89,6 @@ pub const LOOKAHEAD_GROWTH: f64 = 1.0;
 pub const FOV_MEMORY_MM: f64 = 10.0;
 /// Readings per journal batch (100 ms at 200 Hz).
 const JOURNAL_BATCH: usize = 20;
-
-/// How far ahead of the last stored location the path is queued at `v`
-/// (mm): a margin, the bin and the distance covered while a reading travels
-/// to the stored locations ([`PIPELINE_S`]) — how far the TCP is ahead of
-/// the last stored location — and the braking distance at the cell's
-/// acceleration, so the controller never brakes for the end of its queue.
-/// Every millimetre more is extrapolated for nothing: a quadratic's miss
-/// grows with its cube.
-#[must_use]
-pub fn lookahead_mm(v_mm_s: f64, accel_mm_s2: f64) -> f64 {
-    LOOKAHEAD_MARGIN_MM + BIN_MM + PIPELINE_S * v_mm_s + v_mm_s * v_mm_s / (2.0 * accel_mm_s2)
-}
-
-/// The highest speed, at most `v_max` and at least [`MIN_SPEED_MM_S`] (or
-/// `v_max` if lower), whose [`lookahead_mm`] is at most `l_mm`.
-#[must_use]
-pub fn speed_for_lookahead(v_max: f64, l_mm: f64, accel_mm_s2: f64) -> f64 {
-    let floor = MIN_SPEED_MM_S.min(v_max);
-    // v²/2a + PIPELINE_S·v + (margin + bin − L) = 0, the positive root.
-    let c = LOOKAHEAD_MARGIN_MM + BIN_MM - l_mm;
-    let b = PIPELINE_S;
-    let a = 0.5 / accel_mm_s2;
-    let disc = b * b - 4.0 * a * c;
-    let v = if disc > 0.0 {
-        (-b + disc.sqrt()) / (2.0 * a)
-    } else {
-        0.0
-    };
-    if v.is_nan() {
-        floor
-    } else {
-        v.clamp(floor, v_max.max(floor))
-    }
-}
-
-/// The speed at which the look-ahead keeps the queued path within
-/// [`MAX_DEVIATION_MM`] of a seam of curvature `kappa` (a quadratic
-/// extrapolation misses by about κ·L²/2 — less, since the fit follows the
-/// curvature, so this is the safe side), at most `v_max`.
-#[must_use]
-pub fn speed_for_curvature(v_max: f64, kappa_per_mm: f64, accel_mm_s2: f64) -> f64 {
-    speed_for_lookahead(v_max, curvature_lookahead_mm(kappa_per_mm), accel_mm_s2)
-}
-
-/// The longest look-ahead over which a straight line strays
-/// [`MAX_DEVIATION_MM`] from a seam of curvature κ: κ·L²/2 (mm).
-fn curvature_lookahead_mm(kappa_per_mm: f64) -> f64 {
-    if kappa_per_mm > 0.0 {
-        (2.0 * MAX_DEVIATION_MM / kappa_per_mm).sqrt()
-    } else {
-        f64::INFINITY
-    }
-}
 
 /// The fit window of the waypoints `ahead_mm` on: the one with the least
 /// expected miss ([`best_window`]) for the seam's shape freed of its
@@ -207,9 +157,10 @@ pub fn lookahead_on_the_move(
     shape: &SeamShape,
     fov_use: f64,
     accel_mm_s2: f64,
+    pipeline_s: f64,
 ) -> (f64, SpeedLimit) {
-    let l_min = lookahead_mm(MIN_SPEED_MM_S, accel_mm_s2);
-    let l_max = lookahead_mm(v_max, accel_mm_s2);
+    let l_min = lookahead_mm(MIN_SPEED_MM_S, accel_mm_s2, pipeline_s);
+    let l_max = lookahead_mm(v_max, accel_mm_s2, pipeline_s);
     let share = ((FOV_USE_FLOOR - fov_use) / (FOV_USE_FLOOR - FOV_USE_SLOW)).clamp(0.0, 1.0);
     let limits = [
         (
@@ -297,6 +248,8 @@ struct Stream {
     allowed_mm: (f64, f64),
     /// The arc length of the last re-configuration (mm).
     manoeuvre_at_mm: Option<f64>,
+    /// The delay the look-ahead covers, as measured.
+    lag: super::pipeline::LineLag,
 }
 
 pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
@@ -320,8 +273,9 @@ pub(crate) fn run(s: &mut Session<'_>, start: &Centered) -> Finish {
         fov_use_max: 0.0,
         slowed: SlowedMm::default(),
         limit: (SpeedLimit::Start, 0.0),
-        allowed_mm: (lookahead_mm(MIN_SPEED_MM_S, accel_of(s)), 0.0),
+        allowed_mm: (lookahead_mm(MIN_SPEED_MM_S, accel_of(s), PIPELINE_S), 0.0),
         manoeuvre_at_mm: None,
+        lag: super::pipeline::LineLag::default(),
     };
     let finish = match run_inner(s, start, &mut st) {
         Err(f) => f,
@@ -428,6 +382,13 @@ fn run_inner(
             flush_journal(s, st);
         }
         pair(s, st)?;
+        if reports.progress.moving
+            && let (Some(q), Some(t)) = (st.track.samples().last(), s.taught.last())
+        {
+            let lag_mm = (q.tcp.position() - t.location.position()).norm();
+            st.lag
+                .observe(lag_mm, st.speed_mm_s, s.cell.robot.line_delay_s());
+        }
         if let Some(f) = lost(s, st) {
             return Err(f);
         }
@@ -475,7 +436,9 @@ fn turn_at_most(prev: &Location, w: &Location) -> Location {
 fn queue_ahead(s: &mut Session<'_>, st: &mut Stream, accel: f64) -> Result<(), Finish> {
     let p = s.params;
     let shape = seam_shape(&s.taught, SHAPE_WINDOW_MM);
-    let (allowed, mut why) = lookahead_on_the_move(p.speed_mm_s, &shape, fov_use_now(s, st), accel);
+    let lag_s = st.lag.pipeline_s();
+    let (allowed, mut why) =
+        lookahead_on_the_move(p.speed_mm_s, &shape, fov_use_now(s, st), accel, lag_s);
     let (held, at) = st.allowed_mm;
     let grown = held + LOOKAHEAD_GROWTH * (s.arc_mm() - at).max(0.0);
     let l = if allowed > grown {
@@ -486,7 +449,7 @@ fn queue_ahead(s: &mut Session<'_>, st: &mut Stream, accel: f64) -> Result<(), F
         allowed
     };
     st.allowed_mm = (l, s.arc_mm());
-    let v = speed_for_lookahead(p.speed_mm_s, l, accel);
+    let v = speed_for_lookahead(p.speed_mm_s, l, accel, lag_s);
     // Steps under 5 % are not sent, but the speed asked for is always
     // reached: a ramp's last step would otherwise leave it 2 % short.
     let back_to_full = v >= p.speed_mm_s && st.speed_mm_s < p.speed_mm_s;
@@ -498,7 +461,7 @@ fn queue_ahead(s: &mut Session<'_>, st: &mut Stream, accel: f64) -> Result<(), F
     if why != st.limit.0 {
         note_limit(st, why, s.arc_mm());
     }
-    let ahead = lookahead_mm(st.speed_mm_s, accel);
+    let ahead = lookahead_mm(st.speed_mm_s, accel, lag_s);
     // The teach's predict_window_mm is the stops' window: on the move the
     // waypoints' fit window is the one the error model prefers.
     let fit_window = fit_window_mm(&shape, ahead + WAYPOINT_MM);
@@ -798,33 +761,6 @@ fn lost(s: &Session<'_>, st: &Stream) -> Option<Finish> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_speed_drops_where_the_curvature_asks_and_never_below_the_floor() {
-        let a = 1000.0;
-        assert!((speed_for_curvature(50.0, 0.0, a) - 50.0).abs() < 1e-12);
-        let v = speed_for_curvature(50.0, 1.0 / 5.0, a);
-        let l = lookahead_mm(v, a);
-        assert!(
-            v < 50.0 && l * l / 10.0 <= MAX_DEVIATION_MM + 1e-9,
-            "{v} mm/s, L = {l} mm"
-        );
-        assert!((speed_for_curvature(50.0, 10.0, a) - MIN_SPEED_MM_S).abs() < 1e-12);
-        // The look-ahead covers the braking distance.
-        assert!(lookahead_mm(100.0, a) > 100.0 * 100.0 / (2.0 * a));
-    }
-
-    #[test]
-    fn the_speed_for_a_lookahead_inverts_the_lookahead() {
-        let a = 1000.0;
-        for v in [5.0, 20.0, 50.0, 100.0, 200.0] {
-            let back = speed_for_lookahead(250.0, lookahead_mm(v, a), a);
-            assert!((back - v).abs() < 1e-9, "{v} → {back}");
-        }
-        assert!((speed_for_lookahead(50.0, 1e3, a) - 50.0).abs() < 1e-12);
-        assert!((speed_for_lookahead(50.0, 0.0, a) - MIN_SPEED_MM_S).abs() < 1e-12);
-        assert!((speed_for_lookahead(3.0, 0.0, a) - 3.0).abs() < 1e-12);
-    }
-
     /// The sine plate between its crests (|c‴| ≈ 1.8·10⁻³ /mm², `predict`
     /// tests) or the 1 m arc (≈ 0), with the sensor's 40 µm per location on
     /// the move.
@@ -840,13 +776,13 @@ mod tests {
     #[test]
     fn a_changing_curvature_shortens_the_lookahead_so_the_prediction_misses_less_than_a_mm() {
         let a = 1000.0;
-        let (straight, why) = lookahead_on_the_move(100.0, &shape(0.0), 0.0, a);
+        let (straight, why) = lookahead_on_the_move(100.0, &shape(0.0), 0.0, a, PIPELINE_S);
         assert_eq!(why, SpeedLimit::Commanded);
-        assert!((straight - lookahead_mm(100.0, a)).abs() < 1e-9);
+        assert!((straight - lookahead_mm(100.0, a, PIPELINE_S)).abs() < 1e-9);
         let bending = shape(1.8e-3);
-        let (l, why) = lookahead_on_the_move(100.0, &bending, 0.0, a);
+        let (l, why) = lookahead_on_the_move(100.0, &bending, 0.0, a, PIPELINE_S);
         assert_eq!(why, SpeedLimit::Change);
-        let v = speed_for_lookahead(100.0, l, a);
+        let v = speed_for_lookahead(100.0, l, a, PIPELINE_S);
         assert!(v < 90.0 && v > 50.0, "{v} mm/s, L = {l} mm");
         let (w, miss) = best_window(&bending, l, BIN_MM);
         assert!(
@@ -864,16 +800,18 @@ mod tests {
         assert!((fit_window_mm(&noisy, l) - straight).abs() < 1e-9);
         assert!(best_window(&noisy, l, BIN_MM).0 < straight);
         // Nothing known of the shape yet (the start): no limit from it.
-        let (l, why) = lookahead_on_the_move(100.0, &SeamShape::default(), 0.0, a);
-        assert!(why == SpeedLimit::Commanded && (l - lookahead_mm(100.0, a)).abs() < 1e-9);
+        let (l, why) = lookahead_on_the_move(100.0, &SeamShape::default(), 0.0, a, PIPELINE_S);
+        assert!(
+            why == SpeedLimit::Commanded && (l - lookahead_mm(100.0, a, PIPELINE_S)).abs() < 1e-9
+        );
     }
 
     #[test]
     fn readings_near_the_edge_of_the_view_lower_the_speed_and_the_middle_gives_it_back() {
         let a = 1000.0;
         let quiet = shape(0.0);
-        let full = lookahead_mm(100.0, a);
-        let at = |share: f64| lookahead_on_the_move(100.0, &quiet, share, a);
+        let full = lookahead_mm(100.0, a, PIPELINE_S);
+        let at = |share: f64| lookahead_on_the_move(100.0, &quiet, share, a, PIPELINE_S);
         let (l, why) = at(0.2);
         assert!(
             why == SpeedLimit::Commanded && (l - full).abs() < 1e-9,
@@ -882,7 +820,7 @@ mod tests {
         assert!((at(FOV_USE_SLOW).0 - full).abs() < 1e-9);
         let (half, why) = at(0.5 * (FOV_USE_SLOW + FOV_USE_FLOOR));
         assert_eq!(why, SpeedLimit::FieldOfView);
-        let slowest = lookahead_mm(MIN_SPEED_MM_S, a);
+        let slowest = lookahead_mm(MIN_SPEED_MM_S, a, PIPELINE_S);
         assert!((half - 0.5 * (full + slowest)).abs() < 1e-9, "{half}");
         assert!((at(0.9).0 - slowest).abs() < 1e-9);
         let p = SeamPoint {

@@ -39,6 +39,9 @@ impl Robot for Journaled {
     fn guard_limits(&self) -> Option<&crate::model::cell::SafetyLimits> {
         self.inner.guard_limits()
     }
+    fn line_delay_s(&self) -> f64 {
+        self.inner.line_delay_s()
+    }
     fn set_tool(&mut self, tool: &Location) -> Result<(), DeviceError> {
         self.inner.set_tool(tool)
     }
