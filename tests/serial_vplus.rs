@@ -502,3 +502,45 @@ fn teach_and_replay_on_the_move_over_the_program() {
     assert!(rr.pass, "{}", rr.verdict);
     assert!(rr.completed && rr.visited == n, "{} of {n}", rr.visited);
 }
+
+/// The fault campaign's stand-in procedure (to the calibration seam, center
+/// on it, step along it) against the program, as `tests/serial_faults.rs`
+/// runs it against the emulator: 2 % of the lines lost or corrupted each
+/// way, the E-stop pressed, the enabling device released part way. Every
+/// run ends recovered or with a clear error, the arm at rest, no motion
+/// started twice, every move the PC saw succeed done by the program.
+#[test]
+#[ignore = "real time, a CPU core for about a minute"]
+fn faults_over_the_program_end_clear_with_the_arm_stopped_and_the_journal_intact() {
+    use seampilot::sim::device::campaign::{
+        CampaignSummary, FaultKind, RunOutcome, run_one_over_program,
+    };
+    let _serial = one_at_a_time();
+    let scenario = seampilot::sim::Scenario::paper().expect("shipped");
+    for kind in [
+        FaultKind::Corrupt,
+        FaultKind::Drop,
+        FaultKind::EStop,
+        FaultKind::EnableOff,
+    ] {
+        let runs: Vec<_> = (0..2)
+            .map(|i| run_one_over_program(&scenario, kind, 100 + i).expect("simulated"))
+            .collect();
+        for r in &runs {
+            assert!(
+                !matches!(r.outcome, RunOutcome::UnclearError { .. }),
+                "{r:#?}"
+            );
+            assert!(r.robot_stopped, "the arm still moving: {r:#?}");
+            assert!(r.max_executions <= 1, "a motion started twice: {r:#?}");
+            assert!(r.journal_intact, "the journal differs: {r:#?}");
+            assert!(r.moves_ok <= r.motions_started, "{r:#?}");
+        }
+        let s = CampaignSummary::of(kind, &runs);
+        eprintln!("over the program: {s:?}");
+        assert!(s.all_hold(), "{s:#?}");
+        assert!(runs.iter().any(|r| r.struck), "no fault struck: {runs:#?}");
+    }
+    let refused = run_one_over_program(&scenario, FaultKind::Delay, 1).expect_err("not simulated");
+    assert!(refused.contains("not simulated"), "{refused}");
+}

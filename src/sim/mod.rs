@@ -18,6 +18,7 @@ pub mod sensor;
 pub mod timing;
 pub mod trajectory;
 pub mod vplus;
+pub mod vplus_line;
 pub mod workpiece;
 
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};

@@ -33,6 +33,8 @@ use std::time::{Duration, Instant};
 use vplus::interp::machine::{Machine, MotionParams, RobotError, Target};
 use vplus::interp::{Config, Interpreter, TaskState};
 
+use super::device::MotionRecord;
+use super::vplus_line::{FaultyLine, LineFaultCounters, LineFaults, Way};
 use super::{SimCell, SimWorld, lock};
 use crate::backend::devices::PathRequest;
 use crate::geometry::{Joints, Location, RobotModel};
@@ -62,6 +64,8 @@ pub struct VplusDeviceConfig {
     pub laser_power_w: f64,
     /// The interpreter's scheduling and cost settings.
     pub interpreter: Config,
+    /// Faults on the PC's line (none by default).
+    pub line_faults: LineFaults,
 }
 
 impl Default for VplusDeviceConfig {
@@ -71,6 +75,7 @@ impl Default for VplusDeviceConfig {
             baud: 115_200,
             laser_power_w: 500.0,
             interpreter: program_priorities(Config::default()),
+            line_faults: LineFaults::default(),
         }
     }
 }
@@ -138,6 +143,8 @@ pub struct SimMachine {
     laser_power_w: f64,
     pc_rx: Receiver<u8>,
     pc_tx: Box<dyn Write + Send>,
+    /// The faults on the way to the PC.
+    pc_out: FaultyLine,
     pc_attached: bool,
     sensor_attached: bool,
     sensor_bytes: VecDeque<u8>,
@@ -154,6 +161,10 @@ pub struct SimMachine {
     was_estop: bool,
     /// What the program printed on the terminal.
     pub terminal: Arc<Mutex<Vec<String>>>,
+    /// Every motion the program started, for the fault campaign's check
+    /// that none ran twice (`seq` is the order of starting; the target is
+    /// the TCP's, a precision point's by the model and the tool).
+    pub motions: Arc<Mutex<Vec<MotionRecord>>>,
 }
 
 impl std::fmt::Debug for SimMachine {
@@ -172,6 +183,7 @@ impl SimMachine {
         pc_rx: Receiver<u8>,
         pc_tx: Box<dyn Write + Send>,
         cfg: &VplusDeviceConfig,
+        faults: Arc<LineFaultCounters>,
     ) -> Self {
         let sc = sim.scenario();
         let model = sc.robot.model.clone();
@@ -184,6 +196,7 @@ impl SimMachine {
             laser_power_w: cfg.laser_power_w,
             pc_rx,
             pc_tx,
+            pc_out: FaultyLine::new(cfg.line_faults, Way::Out, faults),
             pc_attached: false,
             sensor_attached: false,
             sensor_bytes: VecDeque::new(),
@@ -196,6 +209,14 @@ impl SimMachine {
             outputs: [false; 8],
             was_estop: false,
             terminal: Arc::new(Mutex::new(Vec::new())),
+            motions: Arc::new(Mutex::new(Vec::new())),
+        }
+    }
+
+    /// The motions under way have ended: `reached` or not.
+    fn close_records(&self, reached: bool) {
+        for r in lock(&self.motions).iter_mut().filter(|r| r.done.is_none()) {
+            r.done = Some(reached);
         }
     }
 
@@ -206,6 +227,7 @@ impl SimMachine {
         self.motion = None;
         self.queued = None;
         w.status.moving = false;
+        self.close_records(false);
         self.robot_error.get_or_insert(RobotError {
             code: ROBOT_ERROR_CODE,
             message,
@@ -216,6 +238,15 @@ impl SimMachine {
     fn ended(&mut self, w: &mut SimWorld) {
         self.motion = None;
         w.status.moving = false;
+        // Reached; the motion queued behind it (the last record) starts now.
+        let keep = usize::from(self.queued.is_some());
+        {
+            let mut log = lock(&self.motions);
+            let n = log.len().saturating_sub(keep);
+            for r in log[..n].iter_mut().filter(|r| r.done.is_none()) {
+                r.done = Some(true);
+            }
+        }
         if let Some((target, params)) = self.queued.take()
             && let Err(e) = self.begin(w, target, params)
         {
@@ -499,10 +530,11 @@ impl Machine for SimMachine {
 
     fn write_bytes(&mut self, port: usize, bytes: &[u8]) {
         if port == PORT_PC {
+            let bytes = self.pc_out.pass(bytes);
             // A PC that went away loses the bytes, as a serial line would.
             if let Err(e) = self
                 .pc_tx
-                .write_all(bytes)
+                .write_all(&bytes)
                 .and_then(|()| self.pc_tx.flush())
             {
                 log::debug!("sim vplus: the PC's line is closed: {e}");
@@ -545,6 +577,19 @@ impl Machine for SimMachine {
     fn start_motion(&mut self, target: Target, params: MotionParams) -> Result<(), RobotError> {
         let sim = self.sim.clone();
         let mut w = sim.world();
+        let tcp = match target {
+            Target::Trans(t) => t,
+            Target::Joints(q) => (self.model.forward(&q) * w.tool).decompose().to_array(),
+        };
+        {
+            let mut log = lock(&self.motions);
+            let seq = u16::try_from(log.len() % 65_536).unwrap_or(u16::MAX);
+            log.push(MotionRecord {
+                seq,
+                target: tcp,
+                done: None,
+            });
+        }
         match (&self.motion, params.straight, target) {
             (None, ..) => self.begin(&mut w, target, params),
             // A straight line after a straight line: blended onto the path.
@@ -585,6 +630,7 @@ impl Machine for SimMachine {
         w.status.moving = false;
         self.motion = None;
         self.queued = None;
+        self.close_records(false);
     }
 
     fn take_robot_error(&mut self) -> Option<RobotError> {
@@ -652,6 +698,10 @@ pub struct RunningVplus {
     pub terminal: Arc<Mutex<Vec<String>>>,
     /// Each task's state, refreshed every few milliseconds.
     pub tasks: Arc<Mutex<Vec<TaskState>>>,
+    /// What the line's faults did.
+    pub line_faults: Arc<LineFaultCounters>,
+    /// The motions the program started ([`SimMachine::motions`]).
+    pub motions: Arc<Mutex<Vec<MotionRecord>>>,
     shutdown: Arc<AtomicBool>,
     _slave: serialport::TTYPort,
 }
@@ -695,6 +745,8 @@ pub fn spawn_vplus_pty(
     let (tx, rx) = channel();
     let shutdown = Arc::new(AtomicBool::new(false));
     let stop = Arc::clone(&shutdown);
+    let faults = Arc::new(LineFaultCounters::default());
+    let mut pc_in = FaultyLine::new(cfg.line_faults, Way::In, Arc::clone(&faults));
     thread::Builder::new()
         .name("vplus-rx".into())
         .spawn(move || {
@@ -703,7 +755,7 @@ pub fn spawn_vplus_pty(
                 match reader.read(&mut buf) {
                     Ok(0) => thread::sleep(Duration::from_millis(1)),
                     Ok(n) => {
-                        if buf[..n].iter().any(|b| tx.send(*b).is_err()) {
+                        if pc_in.pass(&buf[..n]).iter().any(|b| tx.send(*b).is_err()) {
                             return;
                         }
                     }
@@ -715,8 +767,9 @@ pub fn spawn_vplus_pty(
                 }
             }
         })?;
-    let machine = SimMachine::new(sim.clone(), rx, Box::new(master), cfg);
+    let machine = SimMachine::new(sim.clone(), rx, Box::new(master), cfg, Arc::clone(&faults));
     let terminal = Arc::clone(&machine.terminal);
+    let motions = Arc::clone(&machine.motions);
     let mut interp = Interpreter::load(files, machine, cfg.interpreter.clone())
         .map_err(|e| io::Error::new(io::ErrorKind::InvalidData, e.to_string()))?;
     interp.execute(0, "sp.main", &[]).map_err(|e| {
@@ -746,6 +799,8 @@ pub fn spawn_vplus_pty(
         port,
         terminal,
         tasks,
+        line_faults: faults,
+        motions,
         shutdown,
         _slave: slave,
     })

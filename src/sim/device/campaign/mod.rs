@@ -20,9 +20,11 @@
 //! one seam teach, and `judge` what both are judged by.
 
 mod judge;
+mod program;
 mod run;
 mod teach;
 
+pub use program::run_one_over_program;
 pub use run::run_one;
 pub use teach::{TeachRun, run_teach_one};
 

@@ -16,9 +16,9 @@ use crate::sim::scenario::{Noise, NoisePreset};
 use crate::sim::{Scenario, SimCell, TimeMode, lock};
 
 /// Records the target of every move that succeeded: the PC's journal.
-struct Journaled {
-    inner: Box<dyn Robot>,
-    done: Arc<Mutex<Vec<Location>>>,
+pub(super) struct Journaled {
+    pub(super) inner: Box<dyn Robot>,
+    pub(super) done: Arc<Mutex<Vec<Location>>>,
 }
 
 impl Robot for Journaled {
@@ -51,7 +51,7 @@ impl Robot for Journaled {
 }
 
 /// The stand-in procedure: to the calibration seam, center on it, step along it.
-fn procedure(cell: &mut Cell) -> Result<(), ProcedureError> {
+pub(super) fn procedure(cell: &mut Cell) -> Result<(), ProcedureError> {
     let start = cell
         .layout
         .calibration_start
