@@ -129,7 +129,7 @@ pub fn run_one_over_program(
                     sim.set_enabled(false);
                     pending.1 = None;
                 }
-                if stop.is_raised() || now > t0 + Duration::from_secs(60) {
+                if stop.is_raised() || now > t0 + Duration::from_mins(1) {
                     break;
                 }
                 std::thread::sleep(Duration::from_millis(2));
