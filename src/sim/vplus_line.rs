@@ -153,7 +153,19 @@ mod tests {
             passed.extend(l.pass(&line[..5]));
             passed.extend(l.pass(&line[5..]));
         }
-        let lines: Vec<&[u8]> = passed.split_inclusive(|&b| b == b'\n').collect();
+        // A flipped bit can make an LF inside a line (`*` is LF with bit 5):
+        // the lines are counted by their CR LF, which no flip makes.
+        let lines: Vec<&[u8]> = passed
+            .windows(2)
+            .enumerate()
+            .filter(|(_, w)| *w == b"\r\n")
+            .map(|(i, _)| i + 2)
+            .scan(0, |from, end| {
+                let l = &passed[*from..end];
+                *from = end;
+                Some(l)
+            })
+            .collect();
         let dropped = c.dropped_out.load(Ordering::Relaxed);
         let corrupted = c.corrupted_out.load(Ordering::Relaxed);
         assert_eq!(lines.len() as u64, 2000 - dropped);
