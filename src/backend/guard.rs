@@ -99,6 +99,14 @@ impl SafetyLimits {
     }
 }
 
+/// How far inside the arm's reach a continuous path's waypoints must lie
+/// (mm). The controller blends the corners on its own curve (V+ `MOVES` in
+/// continuous-path mode; the simulator's blended trajectory): over 500
+/// placements of the whole reach, teaches on the move whose waypoints the
+/// guard took at the edge of reach ended in a controller fault, the blended
+/// curve 3–60 µm beyond it. Three times the worst seen.
+pub const PATH_REACH_MARGIN_MM: f64 = 0.2;
+
 /// A motion the guard refused, with the numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -160,6 +168,20 @@ pub enum SafetyError {
         min_mm: f64,
         /// Upper bound.
         max_mm: f64,
+    },
+    /// A continuous path's waypoint closer to the edge of the arm's reach
+    /// than [`PATH_REACH_MARGIN_MM`]: the controller rounds the corner there
+    /// on a curve of its own, which the guard does not see.
+    #[error(
+        "waypoint {index} of the path lies {slack_mm:.3} mm inside the arm's reach; the guard keeps {margin_mm:.2} mm there for the controller's corner blend"
+    )]
+    NearReach {
+        /// The waypoint's index in the request.
+        index: usize,
+        /// How far inside the reach it is (mm; negative: outside).
+        slack_mm: f64,
+        /// [`PATH_REACH_MARGIN_MM`].
+        margin_mm: f64,
     },
     /// Part of the path cannot be reached.
     #[error("the path is unreachable at {at_percent:.0} % of its length: {reason}")]
@@ -269,28 +291,13 @@ impl<R: Robot> SafetyGuard<R> {
         {
             return Err(SafetyError::InvalidReading);
         }
-        let (mut tcp, mut q) = match self.path_end {
+        let from = match self.path_end {
             Some(end) if state.status.moving => end,
             _ => (state.tcp, state.joints),
         };
-        let model = self.inner.model();
-        let tool_inv = state.tool.inverse();
-        for w in &req.waypoints {
-            let from = RobotState {
-                tcp,
-                joints: q,
-                ..state.clone()
-            };
-            self.check(&MoveRequest::linear(*w, req.speed_mm_s), &from)?;
-            q = model
-                .inverse_nearest(&(*w * tool_inv), &q)
-                .map_err(|reason| SafetyError::PathUnreachable {
-                    at_percent: 100.0,
-                    reason,
-                })?;
-            tcp = *w;
-        }
-        Ok((tcp, q))
+        Checker::new(self.inner.model(), &self.limits)
+            .check_waypoints(&req.waypoints, req.speed_mm_s, from, state)
+            .map_err(|(_, e)| e)
     }
 
     /// The limits in force.
@@ -337,6 +344,58 @@ impl<'a> Checker<'a> {
     #[must_use]
     pub fn new(model: &'a RobotModel, limits: &'a SafetyLimits) -> Self {
         Self { model, limits }
+    }
+
+    /// Check the waypoints of a continuous path in turn, the first from
+    /// `from` (TCP, joints), each a straight move from the one before and
+    /// [`PATH_REACH_MARGIN_MM`] inside the arm's reach; `state` gives the
+    /// tool and the status. Returns where the path ends (TCP, joints).
+    ///
+    /// # Errors
+    /// The index of the first waypoint refused, and why.
+    pub fn check_waypoints(
+        &self,
+        waypoints: &[Location],
+        speed_mm_s: f64,
+        from: (Location, Joints),
+        state: &RobotState,
+    ) -> Result<(Location, Joints), (usize, SafetyError)> {
+        let (mut tcp, mut q) = from;
+        let tool_inv = state.tool.inverse();
+        for (index, w) in waypoints.iter().enumerate() {
+            let slack_mm = self.model.reach_slack_mm(&(*w * tool_inv));
+            if slack_mm < PATH_REACH_MARGIN_MM {
+                return Err((
+                    index,
+                    SafetyError::NearReach {
+                        index,
+                        slack_mm,
+                        margin_mm: PATH_REACH_MARGIN_MM,
+                    },
+                ));
+            }
+            let at = RobotState {
+                tcp,
+                joints: q,
+                ..state.clone()
+            };
+            self.check(&MoveRequest::linear(*w, speed_mm_s), &at)
+                .map_err(|e| (index, e))?;
+            q = self
+                .model
+                .inverse_nearest(&(*w * tool_inv), &q)
+                .map_err(|reason| {
+                    (
+                        index,
+                        SafetyError::PathUnreachable {
+                            at_percent: 100.0,
+                            reason,
+                        },
+                    )
+                })?;
+            tcp = *w;
+        }
+        Ok((tcp, q))
     }
 
     /// Check a request against every limit, given the robot's state.

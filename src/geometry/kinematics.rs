@@ -361,6 +361,40 @@ impl RobotModel {
         self.upper_arm_mm + self.elbow_offset_mm.hypot(self.forearm_mm)
     }
 
+    /// How far inside the arm's shell of reach the wrist centre of the
+    /// flange pose `target` lies (mm; negative outside): the larger over the
+    /// two shoulder solutions of the distance to the outer and the inner
+    /// sphere of the upper arm and forearm, as [`Self::inverse_all`] judges
+    /// reach (joint limits aside).
+    #[must_use]
+    pub fn reach_slack_mm(&self, target: &Location) -> f64 {
+        let local = if self.base_is_identity() {
+            *target
+        } else {
+            self.base_location().inverse() * *target
+        };
+        let w = local.position() - self.flange_mm * local.rotation().column(2);
+        let rho = w.x.hypot(w.y);
+        let d = self.shoulder_lateral_mm;
+        if rho < d.abs() {
+            return rho - d.abs();
+        }
+        let l1 = self.upper_arm_mm;
+        let l2 = self.elbow_offset_mm.hypot(self.forearm_mm);
+        let phi = w.y.atan2(w.x);
+        let s = if rho > 0.0 { (d / rho).asin() } else { 0.0 };
+        [phi - s, phi - (std::f64::consts::PI - s)]
+            .iter()
+            .map(|&t1| {
+                let (s1, c1) = t1.sin_cos();
+                let xp = c1 * w.x + s1 * w.y - self.shoulder_forward_mm;
+                let zp = w.z - self.shoulder_height_mm;
+                let dist = xp.hypot(zp);
+                ((l1 + l2) - dist).min(dist - (l1 - l2).abs())
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// Solutions of the geometry, ignoring limits, each joint in (−180, 180].
     fn geometric_solutions(
         &self,
@@ -566,6 +600,41 @@ pub fn format_joints(q: &Joints) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reach_slack_says_what_inverse_kinematics_says_and_measures_the_distance() {
+        let m = RobotModel::rx90();
+        let down = Location::rx(180.0);
+        // Along the arm's reach at shoulder height: the slack falls by the
+        // distance moved outward, and changes sign where IK gives up.
+        let base = Location::translation(500.0, 0.0, m.shoulder_height_mm) * down;
+        let s0 = m.reach_slack_mm(&base);
+        for step_mm in [1.0, 10.0, 50.0] {
+            let out = Location::translation(step_mm, 0.0, 0.0) * base;
+            let s1 = m.reach_slack_mm(&out);
+            assert!(
+                (s0 - s1 - step_mm).abs() < 0.1 * step_mm,
+                "{s0} {s1} {step_mm}"
+            );
+        }
+        for x_mm in (0..120).map(|i| 300.0 + 6.0 * f64::from(i)) {
+            for z_mm in [-600.0, -200.0, 100.0, 400.0] {
+                let t = Location::translation(x_mm, 40.0, z_mm) * down;
+                let slack = m.reach_slack_mm(&t);
+                let ik = m.geometric_solutions(&t, &[0.0; 6]);
+                if slack > 1e-6 {
+                    assert!(ik.is_ok(), "{x_mm} {z_mm}: slack {slack}");
+                } else if slack < -1e-6 {
+                    match ik {
+                        Err(KinematicsError::OutOfReach { by_mm, .. }) => {
+                            assert!((by_mm + slack).abs() < 1e-6, "{by_mm} vs {slack}");
+                        }
+                        other => panic!("{x_mm} {z_mm}: slack {slack}, {other:?}"),
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn controller_readout() {

@@ -64,6 +64,7 @@ pub fn is_way_refused(e: &DeviceError) -> bool {
         DeviceError::Refused(s) => matches!(
             s,
             SafetyError::PathUnreachable { .. }
+                | SafetyError::NearReach { .. }
                 | SafetyError::Collision { .. }
                 | SafetyError::ConfigurationChange { .. }
                 | SafetyError::OutsideWorkspace { .. }
