@@ -180,8 +180,17 @@ fn run_inner(
                     },
                     Some(f),
                 ) if !f.approx_eq(&target, 1e-9, 1e-9) => {
-                    s.move_to(f, *basis, "moving to the next seam pose (last orientation)")?;
-                    target = f;
+                    // The last orientation, else the prediction or it tilted
+                    // by a few degrees (`super::reach`), as the guard would
+                    // take them from here; else the last orientation's own
+                    // refusal (and its re-configuration).
+                    let to = s.reachable_by_tilt(&[f, target], *basis).unwrap_or(f);
+                    s.move_to(
+                        to,
+                        *basis,
+                        "moving to the next seam pose (last orientation)",
+                    )?;
+                    target = to;
                 }
                 (e, _) => return Err(e),
             }

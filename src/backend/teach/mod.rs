@@ -32,6 +32,7 @@ pub mod manoeuvre;
 pub mod moving;
 pub mod pipeline;
 pub mod predict;
+pub mod reach;
 pub mod replay;
 pub mod replay_move;
 pub mod session;
@@ -502,7 +503,17 @@ pub fn teach(
             name: "smooth and resample".into(),
         });
     }
-    let path = build_path(&taught, p, &cell_name(cell), &date, &tool, Some(ended));
+    let mut path = build_path(&taught, p, &cell_name(cell), &date, &tool, Some(ended));
+    // Smoothing moves the locations: the path's own must be reachable too.
+    let dropped = reach_path(cell.robot.model(), &tool, &mut path);
+    if dropped > 0 {
+        ctx.emit(ProcedureEvent::Log {
+            message: format!(
+                "{dropped} smoothed location(s) beyond the arm's reach even tilted by {}°: left out of the path",
+                reach::MAX_TILT_DEG
+            ),
+        });
+    }
     ctx.emit(ProcedureEvent::Log {
         message: format!(
             "teaching ended: {} — {} locations taught, {} in the path, {:.1} mm",
@@ -566,6 +577,56 @@ fn halted(cell: &mut Cell, ctx: &mut dyn ProcedureContext, e: ProcedureError) ->
     e
 }
 
+/// Make every location of `path` one the arm reaches with `tool`
+/// ([`reach::reachable`]: as it is, or tilted by a few degrees about its
+/// point); the few that no tilt brings in reach — smoothing can move an end
+/// location a little past the edge — are left out. Returns how many.
+fn reach_path(model: &crate::geometry::RobotModel, tool: &Location, path: &mut PathFile) -> usize {
+    let before = path.points.len();
+    path.points.retain_mut(|q| {
+        match reach::reachable(model, tool, &Location::from_array(q.location)) {
+            Some(l) => {
+                q.location = l.to_array();
+                true
+            }
+            None => false,
+        }
+    });
+    before - path.points.len()
+}
+
+/// The taught points that do not go back along the seam: each past the
+/// last one kept in arc length by [`MIN_ADVANCE_MM`] (a step is measured
+/// along the last location's xs and is never negative), or, at the same
+/// arc length, no more than [`MAX_BACK_MM`] behind it along its xs (the best
+/// method's end stops lie across the seam at one arc length). Where the
+/// arm went back — a teach on the move stored five locations at one arc
+/// length while the TCP came back 1.2 mm (issue 23, run 0 of the whole-reach
+/// sweep) — the smoother's fit, whose parameter is the arc length, got
+/// several positions at one parameter, and its tangent there turned the
+/// path's frame by 112°. The smoother gets these; the raw locations, and a
+/// path of the stops as taught (no smoothing), keep them all.
+fn advancing(taught: &[TaughtPoint]) -> Vec<TaughtPoint> {
+    let mut kept: Vec<TaughtPoint> = Vec::with_capacity(taught.len());
+    for t in taught {
+        let goes_on = kept.last().is_none_or(|k| {
+            let along_mm =
+                (t.location.position() - k.location.position()).dot(&k.location.x_axis());
+            t.arc_mm >= k.arc_mm + MIN_ADVANCE_MM || along_mm > -MAX_BACK_MM
+        });
+        if goes_on {
+            kept.push(*t);
+        }
+    }
+    kept
+}
+
+/// The least step along the seam that counts as going on (mm).
+pub const MIN_ADVANCE_MM: f64 = 0.01;
+/// How far behind the last location, along its xs, a taught point at the
+/// same arc length may lie and still be part of the path (mm).
+pub const MAX_BACK_MM: f64 = 0.05;
+
 /// The path file for taught points: smoothed and resampled when the best
 /// method's smoothing is on, else the stops as taught. `recover` uses it too.
 #[must_use]
@@ -580,7 +641,7 @@ pub fn build_path(
     let smoothing = p.method.has_options() && p.options.smooth && taught.len() >= 2;
     let points: Vec<PathPoint> = if smoothing {
         smooth::smooth_and_resample(
-            taught,
+            &advancing(taught),
             p.options.smooth_window_mm,
             p.options.local_window,
             p.spacing_mm(),
@@ -638,5 +699,52 @@ pub fn build_path(
         },
         points,
         raw,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(index: usize, x_mm: f64, yaw_deg: f64) -> TaughtPoint {
+        TaughtPoint {
+            index,
+            location: Location::translation(x_mm, 0.0, -400.0)
+                * Location::rz(yaw_deg)
+                * Location::rx(180.0),
+            point: SeamPoint {
+                xs_mm: 0.0,
+                ys_mm: 0.0,
+                zs_mm: 0.0,
+                rho_deg: 0.0,
+            },
+            arc_mm: x_mm.max(0.0),
+            step_mm: 0.5,
+            t_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn locations_where_the_arm_went_back_are_left_out_of_the_path_and_kept_raw() {
+        // 0.5 mm apart along x, then five at the same arc coming back by
+        // 1.2 mm (issue 23, run 0 of the whole-reach sweep), then on.
+        let mut taught: Vec<TaughtPoint> = (0..20).map(|i| at(i, 0.5 * i as f64, 0.0)).collect();
+        for (k, back) in [0.1, 0.4, 0.7, 1.0, 1.2].iter().enumerate() {
+            taught.push(at(20 + k, 9.5 - back, 3.0 * k as f64));
+        }
+        taught.extend((0..20).map(|i| at(25 + i, 10.0 + 0.5 * i as f64, 0.0)));
+        let kept = advancing(&taught);
+        assert_eq!(kept.len(), 40, "every point going on, none going back");
+        assert!(kept.iter().all(|t| t.index < 20 || t.index >= 25));
+        let p = TeachParams::default();
+        let path = build_path(&taught, &p, "test", "now", &Location::identity(), None);
+        assert_eq!(path.raw.len(), 45, "the raw locations keep them all");
+        assert_eq!(path.meta.stops, Some(45));
+        // The smoothed path's frames follow the straight seam: no turn.
+        for w in path.points.windows(2) {
+            let a = Location::from_array(w[0].location);
+            let b = Location::from_array(w[1].location);
+            assert!(a.angle_to_deg(&b) < 1.0, "{a} → {b}");
+        }
     }
 }

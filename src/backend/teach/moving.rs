@@ -491,22 +491,28 @@ fn queue_ahead(s: &mut Session<'_>, st: &mut Stream, accel: f64) -> Result<(), F
         blend_mm: 1.0,
         basis: st.basis,
     };
+    let refused = |e: &crate::backend::devices::DeviceError| {
+        is_out_of_reach(e) || crate::backend::motion::is_way_refused(e)
+    };
     match s.cell.robot.path(&req) {
         Ok(()) => Ok(()),
-        Err(e) if crate::backend::motion::is_way_refused(&e)
-            && st.basis.is_some_and(|b| b.is_valid()) =>
-        {
-            manoeuvre(s, st, &req, &e)
-        }
-        Err(e) if is_out_of_reach(&e) => last_orientation(s, st, &req).map_err(|again| {
-            Finish::end(
+        // Without stopping first: the last orientation, or a small tilt.
+        Err(e) if refused(&e) => match last_orientation(s, st, &req) {
+            Ok(()) => Ok(()),
+            Err(_)
+                if crate::backend::motion::is_way_refused(&e)
+                    && st.basis.is_some_and(|b| b.is_valid()) =>
+            {
+                manoeuvre(s, st, &req, &e)
+            }
+            Err(again) => Err(Finish::end(
                 TeachEnd::Unreachable,
                 format!(
                     "the path ahead {:.1} mm along the taught path: {e}; with the last orientation: {again}",
                     s.arc_mm()
                 ),
-            )
-        }),
+            )),
+        },
         Err(e) => Err(fault("queueing the path ahead", e)),
     }
 }
@@ -516,6 +522,9 @@ fn queue_ahead(s: &mut Session<'_>, st: &mut Stream, accel: f64) -> Result<(), F
 /// sees the seam within its incidence limit), so a tilt the fit
 /// extrapolated — near a joint's limit, or from the first millimetres'
 /// short fit — does not end teaching where the seam itself is reachable.
+/// Then the predicted poses, and those with the last orientation, tilted
+/// about their TCP by a few degrees ([`super::reach::tilts`]): the first
+/// the guard takes. The error is the last orientation's.
 fn last_orientation(
     s: &mut Session<'_>,
     st: &mut Stream,
@@ -526,18 +535,40 @@ fn last_orientation(
             "nothing taught".into(),
         ));
     };
-    let waypoints: Vec<Location> = req
+    let kept: Vec<Location> = req
         .waypoints
         .iter()
         .map(|w| Location::from_parts(w.position(), *last.rotation()))
         .collect();
-    let retry = PathRequest {
+    let reach_refused = |e: &crate::backend::devices::DeviceError| {
+        is_out_of_reach(e) || crate::backend::motion::is_way_refused(e)
+    };
+    let with = |waypoints: Vec<Location>| PathRequest {
         waypoints,
         ..req.clone()
     };
-    s.cell.robot.path(&retry)?;
-    st.last_waypoint = retry.waypoints.last().copied().or(st.last_waypoint);
-    Ok(())
+    let first = match s.cell.robot.path(&with(kept.clone())) {
+        Ok(()) => {
+            st.last_waypoint = kept.last().copied().or(st.last_waypoint);
+            return Ok(());
+        }
+        Err(e) if reach_refused(&e) => e,
+        Err(e) => return Err(e),
+    };
+    for base in [&req.waypoints, &kept] {
+        for t in super::reach::tilts() {
+            let tilted: Vec<Location> = base.iter().map(|w| *w * t).collect();
+            match s.cell.robot.path(&with(tilted.clone())) {
+                Ok(()) => {
+                    st.last_waypoint = tilted.last().copied().or(st.last_waypoint);
+                    return Ok(());
+                }
+                Err(e) if reach_refused(&e) => {}
+                Err(e) => return Err(e),
+            }
+        }
+    }
+    Err(first)
 }
 
 /// The path ahead was refused on its way (the wrist singularity, a joint's

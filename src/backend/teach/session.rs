@@ -122,6 +122,32 @@ impl<'a> Session<'a> {
         }
     }
 
+    /// The first of `poses`, each as it is and then tilted about its TCP by
+    /// a few degrees ([`super::reach::tilts`], smallest first), that the
+    /// guard would take from where the arm is — checked with the guard's own
+    /// checks, without moving. `None` without a guard, or where none would
+    /// be taken.
+    pub(crate) fn reachable_by_tilt(
+        &mut self,
+        poses: &[Location],
+        basis: SeamReading,
+    ) -> Option<Location> {
+        let state = self.cell.robot.state().ok()?;
+        let limits = self.cell.robot.guard_limits()?;
+        let checker = crate::backend::guard::Checker::new(self.cell.robot.model(), limits);
+        let speed = self.params.speed_mm_s;
+        let takes = |p: &Location| {
+            checker
+                .check(&MoveRequest::guided(*p, speed, basis), &state)
+                .is_ok()
+        };
+        poses.iter().copied().find(|p| takes(p)).or_else(|| {
+            super::reach::tilts()
+                .flat_map(|t| poses.iter().map(move |p| *p * t))
+                .find(|p| takes(p))
+        })
+    }
+
     /// The straight way to `target` was refused (a joint runs out of range,
     /// or the line passes the wrist singularity): back off along −zs, move in
     /// joint space into the configuration [`manoeuvre::candidates`] prefers —
@@ -267,6 +293,7 @@ impl<'a> Session<'a> {
         point: SeamPoint,
         step_mm: f64,
     ) -> Result<(), Finish> {
+        let location = self.reachable(location)?;
         let arc_mm = self.taught.last().map_or(0.0, |t| {
             t.arc_mm + super::predict::step_along(&t.location, &location)
         });
@@ -299,6 +326,46 @@ impl<'a> Session<'a> {
             message: format!("{} locations, {arc_mm:.1} mm taught", tp.index + 1),
         });
         Ok(())
+    }
+
+    /// `location` as it can be stored: a taught path is what the arm will be
+    /// sent along (replayed, exported), so every location on it must be one
+    /// the arm reaches with the sensor tool — within its joint limits, the
+    /// guard's [`crate::backend::guard::PATH_REACH_MARGIN_MM`] inside its reach, inside the
+    /// workspace box. A location is the measured seam point with the
+    /// orientation the sensor had; at the edge of reach the point can lie a
+    /// few millimetres beyond where the arm takes that orientation (over 500
+    /// placements, 55 replays on the move were refused for a location 0.1–4
+    /// mm out of reach), so the orientation is tilted about the point by a
+    /// few degrees ([`super::reach::tilts`]) where that reaches it. Where
+    /// nothing does, teaching ends *Unreachable* there, the location not
+    /// stored.
+    fn reachable(&self, location: Location) -> Result<Location, Finish> {
+        let model = self.cell.robot.model();
+        let p = location.position();
+        if let Some(l) = self.cell.robot.guard_limits()
+            && (0..3).any(|k| p[k] < l.workspace_min_mm[k] || p[k] > l.workspace_max_mm[k])
+        {
+            return Err(Finish::end(
+                TeachEnd::Unreachable,
+                format!(
+                    "the seam at {:.3} {:.3} {:.3} leaves the workspace box: not stored",
+                    p.x, p.y, p.z
+                ),
+            ));
+        }
+        super::reach::reachable(model, &self.cell.tools.sensor, &location).ok_or_else(|| {
+                Finish::end(
+                    TeachEnd::Unreachable,
+                    format!(
+                        "the seam at {:.3} {:.3} {:.3} is beyond the arm's reach with the sensor tilted up to {}°: not stored",
+                        p.x,
+                        p.y,
+                        p.z,
+                        super::reach::MAX_TILT_DEG
+                    ),
+                )
+            })
     }
 
     /// Write the end record (if any) and close the journal; a failure is logged.
@@ -343,6 +410,7 @@ pub fn is_out_of_reach(e: &DeviceError) -> bool {
         DeviceError::Unreachable(_)
             | DeviceError::Refused(
                 SafetyError::PathUnreachable { .. }
+                    | SafetyError::NearReach { .. }
                     | SafetyError::ConfigurationChange { .. }
                     | SafetyError::OutsideWorkspace { .. }
                     | SafetyError::StepTooLarge { .. }
