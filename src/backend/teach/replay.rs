@@ -653,7 +653,7 @@ fn judge(r: &ReplayReport, p: &ReplayParams, early: Option<&str>) -> (bool, Stri
 
 /// Go to `loc` in the configuration with the most room there, through joint
 /// space (the manoeuvre teaching journals where it re-configured).
-fn reconfigure_to(
+pub(super) fn reconfigure_to(
     cell: &mut Cell,
     ctx: &mut dyn ProcedureContext,
     loc: &Location,
