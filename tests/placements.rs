@@ -238,10 +238,10 @@ fn from_here_with_the_sensor_yawed_up_to_30_degrees_the_best_method_calibrates()
 fn seeded_placements_over_the_whole_reach_fail_nowhere_part_way() {
     // The whole cell at seeded placements over the whole reach (radius
     // 350–850 mm, any azimuth, z −700…−100, tilts ±8°), the paper's noise:
-    // the calibrations and the stop-and-go teach end ok, refused before
-    // their first motion, or (teaching) at the edge of reach — never part
-    // way. Teaching and replay on the move still fail part way at some
-    // placements (docs/workspace.md) and are not asserted here.
+    // the calibrations, both teaches and the replay of the stop-and-go one
+    // end ok, refused before their first motion, or (teaching) at the edge
+    // of reach — never part way. Replay on the move still fails part way at
+    // some placements (docs/workspace.md) and is not asserted here.
     use seampilot::cli::sweep::{Job, NoiseChoice, Placements, SweepConfig, sweep};
     let mut jobs = Vec::new();
     for (procedure, method) in [
@@ -251,6 +251,8 @@ fn seeded_placements_over_the_whole_reach_fail_nowhere_part_way() {
         ("focus", "best"),
         ("timing", "best"),
         ("teach", "best"),
+        ("teach", "move"),
+        ("replay", "best"),
     ] {
         jobs.extend(Job::parse(procedure, method).expect("job"));
     }
@@ -277,7 +279,11 @@ fn seeded_placements_over_the_whole_reach_fail_nowhere_part_way() {
             s.procedure,
             s.method
         );
-        assert_eq!(s.ok + s.refused + s.edge_of_reach, s.placements, "{s:?}");
+        assert_eq!(
+            s.ok + s.refused + s.edge_of_reach + s.no_path,
+            s.placements,
+            "{s:?}"
+        );
         if s.procedure != "focus" {
             // Focus's comfort is judged on the posture alone; a part beside
             // the analyzer may still refuse a comfortable placement up front.

@@ -105,8 +105,9 @@ pub fn comfortable(sc: &Scenario, job: Job, whole_reach: bool) -> bool {
 }
 
 /// Does the true seam, a few millimetres past the last taught location,
-/// lie where no configuration of the arm reaches it with the planner's least
-/// margin of 1° from every limit and from q5 = 0 (the simulator's truth)?
+/// lie outside the guard's workspace box, or where no configuration of the
+/// arm reaches it with the planner's least margin of 1° from every limit and
+/// from q5 = 0 (the simulator's truth)?
 #[must_use]
 pub fn beyond_reach(sc: &Scenario, r: &TeachReport) -> bool {
     let (Some(w), Some(last)) = (teach_workpiece(sc), r.raw.last()) else {
@@ -128,6 +129,13 @@ pub fn beyond_reach(sc: &Scenario, r: &TeachReport) -> bool {
     [2.0, 4.0, 6.0, 8.0].iter().any(|d| {
         let u = (u_last + d * per_mm).min(u1);
         let c = w.eval_world(u);
+        // The seam leaving the guard's workspace box (a part set low and
+        // tilted dips below the floor): no pose reaches it that the guard
+        // would take.
+        let (lo, hi) = (sc.safety.workspace_min_mm, sc.safety.workspace_max_mm);
+        if (0..3).any(|k| c.p[k] < lo[k] || c.p[k] > hi[k]) {
+            return true;
+        }
         let frame = crate::sim::seam_frame(&c.p, &c.t, &c.n);
         let turned = [
             Location::identity(),

@@ -392,15 +392,7 @@ impl Shared {
             if attempt > 0 {
                 LinkStats::bump(&self.stats.retries);
             }
-            let seq = self.next_seq();
-            let body = req
-                .encode(seq)
-                .map_err(|e| DeviceError::Protocol(format!("{e} on {}", self.port)))?;
-            let rx = self.expect_reply(seq);
-            if let Err(e) = self.send(&body) {
-                self.forget_reply(seq);
-                return Err(e);
-            }
+            let (seq, rx) = self.send_unanswered(req)?;
             let sent = Instant::now();
             let answer = rx.recv_timeout(timeout);
             if matches!(answer, Ok(Answer::Body(..))) {

@@ -12,10 +12,9 @@
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use super::judge::{classify, journal_intact};
-use super::run::{Journaled, procedure};
+use super::judge::journal_intact;
+use super::run::{journaled, outcome_of, procedure};
 use super::{CampaignRun, FaultKind, RunOutcome, campaign_timings};
-use crate::backend::cell::Cell;
 use crate::backend::procedure::{RecordingContext, run_safely};
 use crate::geometry::Location;
 use crate::sim::scenario::{Noise, NoisePreset};
@@ -83,33 +82,7 @@ pub fn run_one_over_program(
     };
     let port = pc.device.port.clone();
     let done = Arc::new(Mutex::new(Vec::<Location>::new()));
-    let Cell {
-        robot,
-        sensor,
-        analyzer,
-        laser,
-        clock,
-        stop,
-        truth,
-        layout,
-        tools,
-        mode,
-    } = pc.cell;
-    pc.cell = Cell {
-        robot: Box::new(Journaled {
-            inner: robot,
-            done: Arc::clone(&done),
-        }),
-        sensor,
-        analyzer,
-        laser,
-        clock,
-        stop,
-        truth,
-        layout,
-        tools,
-        mode,
-    };
+    pc.cell = journaled(pc.cell, &done);
     // The scheduled faults, on the simulator's inputs.
     let t0 = Instant::now();
     let at = |s: Option<f64>| s.map(|s| t0 + Duration::from_secs_f64(s * EMULATOR_SPEED));
@@ -151,18 +124,7 @@ pub fn run_one_over_program(
             FaultKind::Delay | FaultKind::Disconnect => false,
         }
     };
-    run.outcome = match result {
-        Ok(()) => RunOutcome::Recovered,
-        Err(e) => match classify(&e, &port) {
-            Some(c) => RunOutcome::ClearError {
-                category: c.to_owned(),
-                message: e.to_string(),
-            },
-            None => RunOutcome::UnclearError {
-                message: e.to_string(),
-            },
-        },
-    };
+    run.outcome = outcome_of(result, &port);
     // The arm must come to rest by itself (STOP, or the program's watchdog
     // when the line is dead) within the watchdog time and a margin.
     let deadline = Instant::now() + Duration::from_secs(3);

@@ -50,6 +50,33 @@ impl Robot for Journaled {
     }
 }
 
+/// `cell` with its robot journaled: each move that succeeds is added to `done`.
+pub(super) fn journaled(cell: Cell, done: &Arc<Mutex<Vec<Location>>>) -> Cell {
+    Cell {
+        robot: Box::new(Journaled {
+            inner: cell.robot,
+            done: Arc::clone(done),
+        }),
+        ..cell
+    }
+}
+
+/// A run's outcome from its procedure's result.
+pub(super) fn outcome_of(result: Result<(), ProcedureError>, port: &str) -> RunOutcome {
+    match result {
+        Ok(()) => RunOutcome::Recovered,
+        Err(e) => match classify(&e, port) {
+            Some(c) => RunOutcome::ClearError {
+                category: c.to_owned(),
+                message: e.to_string(),
+            },
+            None => RunOutcome::UnclearError {
+                message: e.to_string(),
+            },
+        },
+    }
+}
+
 /// The stand-in procedure: to the calibration seam, center on it, step along it.
 pub(super) fn procedure(cell: &mut Cell) -> Result<(), ProcedureError> {
     let start = cell
@@ -130,33 +157,7 @@ pub fn run_one(scenario: &Scenario, kind: FaultKind, seed: u64) -> CampaignRun {
         }
     };
     let port = pc.device.port.clone();
-    let Cell {
-        robot,
-        sensor,
-        analyzer,
-        laser,
-        clock,
-        stop,
-        truth,
-        layout,
-        tools,
-        mode,
-    } = pc.cell;
-    pc.cell = Cell {
-        robot: Box::new(Journaled {
-            inner: robot,
-            done: Arc::clone(&done),
-        }),
-        sensor,
-        analyzer,
-        laser,
-        clock,
-        stop,
-        truth,
-        layout,
-        tools,
-        mode,
-    };
+    pc.cell = journaled(pc.cell, &done);
     let mut ctx = RecordingContext::quiet(pc.cell.stop.clone());
     let t0 = Instant::now();
     let result = run_safely(&mut pc.cell, &mut ctx, |cell, _| procedure(cell));
@@ -173,18 +174,7 @@ pub fn run_one(scenario: &Scenario, kind: FaultKind, seed: u64) -> CampaignRun {
             FaultKind::EnableOff => !st.enabled,
         }
     };
-    run.outcome = match result {
-        Ok(()) => RunOutcome::Recovered,
-        Err(e) => match classify(&e, &port) {
-            Some(c) => RunOutcome::ClearError {
-                category: c.to_owned(),
-                message: e.to_string(),
-            },
-            None => RunOutcome::UnclearError {
-                message: e.to_string(),
-            },
-        },
-    };
+    run.outcome = outcome_of(result, &port);
     // The robot must come to rest by itself (STOP, or the controller's
     // watchdog when the line is dead) within the watchdog time and a margin.
     let deadline = Instant::now() + Duration::from_secs(3);
