@@ -107,6 +107,12 @@ impl SafetyLimits {
 /// curve 3–60 µm beyond it. Three times the worst seen.
 pub const PATH_REACH_MARGIN_MM: f64 = 0.2;
 
+/// How far inside its limits each joint must be at a continuous path's
+/// waypoints (deg), for the same reason: a teach on the move whose waypoint
+/// the guard took with joint 3 at its limit ended in a controller fault,
+/// the blended curve 0.001° past it.
+pub const PATH_JOINT_MARGIN_DEG: f64 = 0.1;
+
 /// A motion the guard refused, with the numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -182,6 +188,21 @@ pub enum SafetyError {
         slack_mm: f64,
         /// [`PATH_REACH_MARGIN_MM`].
         margin_mm: f64,
+    },
+    /// A continuous path's waypoint with a joint closer to its limit than
+    /// [`PATH_JOINT_MARGIN_DEG`].
+    #[error(
+        "waypoint {index} of the path puts joint {joint} at {value_deg:.3}°, within {margin_deg:.1}° of its limit; the guard keeps that much there for the controller's corner blend"
+    )]
+    NearJointLimit {
+        /// The waypoint's index in the request.
+        index: usize,
+        /// The joint (1 … 6).
+        joint: usize,
+        /// Its angle there (deg).
+        value_deg: f64,
+        /// [`PATH_JOINT_MARGIN_DEG`].
+        margin_deg: f64,
     },
     /// Part of the path cannot be reached.
     #[error("the path is unreachable at {at_percent:.0} % of its length: {reason}")]
@@ -393,6 +414,21 @@ impl<'a> Checker<'a> {
                         },
                     )
                 })?;
+            let m = self.model;
+            if let Some(j) = (0..6).find(|&j| {
+                q[j] < m.joint_min_deg[j] + PATH_JOINT_MARGIN_DEG
+                    || q[j] > m.joint_max_deg[j] - PATH_JOINT_MARGIN_DEG
+            }) {
+                return Err((
+                    index,
+                    SafetyError::NearJointLimit {
+                        index,
+                        joint: j + 1,
+                        value_deg: q[j],
+                        margin_deg: PATH_JOINT_MARGIN_DEG,
+                    },
+                ));
+            }
             tcp = *w;
         }
         Ok((tcp, q))

@@ -65,6 +65,7 @@ pub fn is_way_refused(e: &DeviceError) -> bool {
             s,
             SafetyError::PathUnreachable { .. }
                 | SafetyError::NearReach { .. }
+                | SafetyError::NearJointLimit { .. }
                 | SafetyError::Collision { .. }
                 | SafetyError::ConfigurationChange { .. }
                 | SafetyError::OutsideWorkspace { .. }

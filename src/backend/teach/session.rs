@@ -411,6 +411,7 @@ pub fn is_out_of_reach(e: &DeviceError) -> bool {
             | DeviceError::Refused(
                 SafetyError::PathUnreachable { .. }
                     | SafetyError::NearReach { .. }
+                    | SafetyError::NearJointLimit { .. }
                     | SafetyError::ConfigurationChange { .. }
                     | SafetyError::OutsideWorkspace { .. }
                     | SafetyError::StepTooLarge { .. }
