@@ -176,6 +176,26 @@ pub struct CampaignRun {
     pub duration_s: f64,
 }
 
+impl CampaignRun {
+    /// A run of `kind` with `seed` and its faults `spec`, before anything
+    /// happened: recovered until judged otherwise.
+    pub(super) fn start(kind: FaultKind, seed: u64, faults: String) -> Self {
+        Self {
+            kind,
+            seed,
+            faults,
+            outcome: RunOutcome::Recovered,
+            robot_stopped: false,
+            max_executions: 0,
+            journal_intact: false,
+            moves_ok: 0,
+            motions_started: 0,
+            struck: false,
+            duration_s: 0.0,
+        }
+    }
+}
+
 /// The runs of one fault kind, counted.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CampaignSummary {

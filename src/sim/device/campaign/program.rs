@@ -53,19 +53,7 @@ pub fn run_one_over_program(
         },
         ..VplusDeviceConfig::default()
     };
-    let mut run = CampaignRun {
-        kind,
-        seed,
-        faults: spec,
-        outcome: RunOutcome::Recovered,
-        robot_stopped: false,
-        max_executions: 0,
-        journal_intact: false,
-        moves_ok: 0,
-        motions_started: 0,
-        struck: false,
-        duration_s: 0.0,
-    };
+    let mut run = CampaignRun::start(kind, seed, spec);
     let mut pc = match vplus_pty_cell(sim.clone(), &shipped_program(), &cfg, campaign_timings()) {
         Ok(pc) => pc,
         Err(e) => {

@@ -124,19 +124,7 @@ pub fn run_one(scenario: &Scenario, kind: FaultKind, seed: u64) -> CampaignRun {
         ..DeviceConfig::default()
     };
     let done = Arc::new(Mutex::new(Vec::new()));
-    let mut run = CampaignRun {
-        kind,
-        seed,
-        faults: spec,
-        outcome: RunOutcome::Recovered,
-        robot_stopped: false,
-        max_executions: 0,
-        journal_intact: false,
-        moves_ok: 0,
-        motions_started: 0,
-        struck: false,
-        duration_s: 0.0,
-    };
+    let mut run = CampaignRun::start(kind, seed, spec);
     let port_hint = "/dev/";
     let mut pc = match pty_cell(sim.clone(), cfg, campaign_timings()) {
         Ok(pc) => pc,
