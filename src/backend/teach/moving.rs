@@ -22,7 +22,9 @@
 
 use super::TeachEnd;
 use super::journal::StreamRecord;
-use super::predict::{SeamShape, best_window, predict_ahead, seam_shape, stored_location};
+use super::predict::{
+    SeamShape, best_window, orientation_ahead, predict_ahead, seam_shape, stored_location,
+};
 use super::session::{Finish, Session, is_out_of_reach};
 use crate::backend::center::Centered;
 use crate::backend::devices::{PathRequest, SeamPoint, SeamReading};
@@ -46,6 +48,17 @@ pub const WAYPOINT_MM: f64 = 2.0;
 /// points turn the next fit further): without the cap that loop ran away
 /// to 50° a waypoint, which the guard refuses.
 pub const MAX_TURN_DEG_PER_MM: f64 = 6.0;
+/// The window of a waypoint's orientation (mm): a line's, longer than the
+/// position's quadratic ([`orientation_ahead`]). A sensor tool that is not
+/// the true one moves every measured point by the tool's error turned with
+/// the flange (0.8 mm of error and a 10° turn: 0.14 mm); when the
+/// orientation followed the position's short quadratic, that turned the
+/// next waypoints further, and at sweep placements with the nominal tool the
+/// yaw swung by 80° within 2 s, the taught tangent 4–5° RMS off and the speed
+/// down to 5 mm/s.
+pub const ORIENTATION_WINDOW_MM: f64 = 16.0;
+/// The window of the curvature that carries that line's tangent forward (mm).
+pub const CURVATURE_WINDOW_MM: f64 = 24.0;
 /// Readings in a row at rest, with no position report, after which a
 /// teach on the move whose queue ran dry ends (2 s of a 200 Hz stream).
 const STALL_READINGS: usize = 400;
@@ -470,6 +483,12 @@ fn queue_ahead(s: &mut Session<'_>, st: &mut Stream, accel: f64) -> Result<(), F
         let d = st.queued_mm + WAYPOINT_MM - s.arc_mm();
         let Some(w) = predict_ahead(&s.taught, d, fit_window, BIN_MM) else {
             return Err(Finish::end(TeachEnd::SeamLost, "nothing to continue from"));
+        };
+        // The orientation from a longer window than the position's: see
+        // [`ORIENTATION_WINDOW_MM`].
+        let w = match orientation_ahead(&s.taught, d, ORIENTATION_WINDOW_MM, CURVATURE_WINDOW_MM) {
+            Some(r) => Location::from_parts(w.position(), r),
+            None => w,
         };
         let w = match st
             .last_waypoint

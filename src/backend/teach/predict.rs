@@ -190,6 +190,72 @@ fn predict_over(
     frame_along(&origin, &tangent, &y_hint).or_else(|| straight_next(taught, step_mm))
 }
 
+/// The orientation a waypoint `ahead_mm` past the last location is given
+/// on the move: its tangent from a straight line fitted over the last
+/// `window_mm` of locations, turned on by the curvature of a quadratic over
+/// the last `curvature_window_mm` (a line's slope is the tangent at the
+/// window's mean arc s̄; turned by κ·(`s_last` − s̄ + ahead) about the binormal
+/// it is the tangent ahead); its y toward the fitted ys.
+///
+/// Not the position's prediction ([`predict_ahead`]), whose quadratic's slope
+/// at its end is 5–15 times as sensitive to the newest locations: every
+/// measured point carries the sensor tool's error turned with the flange,
+/// so an orientation that follows the newest points closes a loop (turn →
+/// point moved by the tool's error times the turn → turn), and with 0.8 mm
+/// of tool error that loop gained more than 1 ([`super::moving`]). The
+/// slope of a line over 16 mm moves by 0.18/mm of a point's error, the
+/// curvature term by 0.3–0.5/mm more. `None` below [`MIN_FIT_SPAN_MM`].
+#[must_use]
+pub fn orientation_ahead(
+    taught: &[TaughtPoint],
+    ahead_mm: f64,
+    window_mm: f64,
+    curvature_window_mm: f64,
+) -> Option<Matrix3<f64>> {
+    let last = taught.last()?;
+    let pts = tail(taught, window_mm, 3);
+    let span = last.arc_mm - pts.first()?.arc_mm;
+    if span < MIN_FIT_SPAN_MM {
+        return None;
+    }
+    let (s, p, y) = columns(pts);
+    let h = span * (1.0 + 1e-9);
+    let line = local_fit(&s, &p, last.arc_mm, h, 1, Kernel::Uniform).filter(|f| f.degree == 1)?;
+    let mean_s = s.iter().sum::<f64>() / s.len() as f64;
+    let speed = line.d1.norm().max(1e-9);
+    let lag = last.arc_mm - mean_s + ahead_mm / speed;
+    let bend = {
+        let q = tail(taught, curvature_window_mm, 4);
+        let q_span = last.arc_mm - q.first().map_or(last.arc_mm, |t| t.arc_mm);
+        if q_span < 2.0 * MIN_FIT_SPAN_MM {
+            Vector3::zeros()
+        } else {
+            let (qs, qp, _) = columns(q);
+            local_fit(
+                &qs,
+                &qp,
+                last.arc_mm,
+                q_span * (1.0 + 1e-9),
+                2,
+                Kernel::Uniform,
+            )
+            .filter(|f| f.degree == 2)
+            .map_or_else(Vector3::zeros, |f| f.d2)
+        }
+    };
+    // Turned about the binormal by the curvature times the lag (a rotation,
+    // not c′ + c″·lag, which falls short by 3° over a 32° turn).
+    let t0 = line.d1 / speed;
+    let kappa = (bend - t0 * bend.dot(&t0)) / (speed * speed);
+    let tangent = match nalgebra::Unit::try_new(t0.cross(&kappa), 1e-12) {
+        Some(axis) => nalgebra::Rotation3::from_axis_angle(&axis, kappa.norm() * lag) * t0,
+        None => t0,
+    };
+    let y_hint = local_fit(&s, &y, last.arc_mm, h, 1, Kernel::Uniform)
+        .map_or_else(|| last.location.y_axis(), |f| f.at(ahead_mm / speed));
+    frame_along(&last.location.position(), &tangent, &y_hint).map(|f| *f.rotation())
+}
+
 /// The seam's shape at its last location, from a cubic over the last
 /// stretch: what decides how far ahead a quadratic can be trusted.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -578,5 +644,51 @@ mod tests {
             (short.position() - truth).norm() < (carried.position() - truth).norm(),
             "{short} {carried}"
         );
+    }
+
+    #[test]
+    fn the_orientation_ahead_is_the_seams_there_and_barely_moved_by_the_newest_point() {
+        // A circle of 25 mm taught every 0.5 mm over 30 mm, the orientation
+        // 6 mm past its last location: along the circle's tangent there
+        // (the line over 16 mm alone lags it by 8 + 6 mm of turn, 32°).
+        let r = 25.0;
+        let c = circle(r);
+        let up = |_: f64| Vector3::new(0.0, 0.0, 1.0);
+        let y = |s: f64| up(s).cross(&(c(s + 1e-4) - c(s - 1e-4)));
+        let pts = along(&c, &y, 0.5, 30.0);
+        let rot = orientation_ahead(&pts, 6.0, 16.0, 24.0).expect("a frame");
+        let t = (c(36.0 + 1e-4) - c(36.0 - 1e-4)).normalize();
+        let off_deg = rot.column(0).dot(&t).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(off_deg < 1.0, "{off_deg}°");
+        // The newest location moved 0.1 mm across the seam (a tool's error
+        // turned with the flange): the orientation turns by less than
+        // 0.35 × 0.1 rad, where the position's quadratic over 8 mm, 6 mm
+        // ahead, turns 8 times as much — the loop that ran away.
+        let mut moved = pts.clone();
+        let last = moved.last_mut().expect("a point");
+        let n = last.location.y_axis();
+        last.location = Location::from_parts(
+            last.location.position() + 0.1 * n,
+            *last.location.rotation(),
+        );
+        let turned = |a: &Matrix3<f64>, b: &Matrix3<f64>| {
+            a.column(0).dot(&b.column(0)).clamp(-1.0, 1.0).acos()
+        };
+        let o = turned(
+            &rot,
+            &orientation_ahead(&moved, 6.0, 16.0, 24.0).expect("a frame"),
+        );
+        let p = turned(
+            predict_ahead(&pts, 6.0, 8.0, 0.5)
+                .expect("a pose")
+                .rotation(),
+            predict_ahead(&moved, 6.0, 8.0, 0.5)
+                .expect("a pose")
+                .rotation(),
+        );
+        assert!(o < 0.35 * 0.1, "{o} rad");
+        assert!(p > 8.0 * o, "{p} rad against {o} rad");
+        // Too short a stretch for a line: none.
+        assert!(orientation_ahead(&pts[..6], 6.0, 16.0, 24.0).is_none());
     }
 }
