@@ -9,7 +9,10 @@
 //!   used — seed and noise included — and the printed command names it;
 //! - a refusal after the robot moved is a failure part way, not a refusal up
 //!   front (the simulated controller counts the motion);
-//! - the sweep is a library function with a config.
+//! - the sweep is a library function with a config;
+//! - a teach and its replay run on the tool and clock the placement's own
+//!   calibrations measured, and a kept teach failure carries them as a tool
+//!   file its command gives.
 
 mod support {
     pub mod scenarios;
@@ -25,7 +28,8 @@ use seampilot::cli::sweep::volume::{
     ANALYZER_HALF_SIZE_MM, FULL_VOLUME, MIN_CENTRE_DISTANCE_MM, draw_cell, placed_cell,
 };
 use seampilot::cli::sweep::{
-    Job, NoiseChoice, Outcome, Placements, SweepConfig, as_written, classify, keep_failure, sweep,
+    Calibrated, Job, NoiseChoice, Outcome, Placements, SweepConfig, as_written, classify,
+    keep_failure, sweep,
 };
 use seampilot::geometry::{KinematicsError, Location};
 use seampilot::sim::Scenario;
@@ -134,7 +138,7 @@ fn a_kept_failure_scenario_loads_back_to_the_scenario_the_run_used() {
     let (used, text) = as_written(&placed).expect("written");
     let dir = tempfile::tempdir().expect("tempdir");
     let job = Job::parse("tcp", "paper").expect("job")[0];
-    let commands = keep_failure(dir.path(), "seed17-run002", job, &text, None).expect("kept");
+    let commands = keep_failure(dir.path(), "seed17-run002", job, &text, None, None).expect("kept");
     let file = dir.path().join("seed17-run002.toml");
     assert!(
         commands[0].contains(&format!("--scenario {}", file.display())),
@@ -264,5 +268,58 @@ fn the_sweep_is_a_library_function_with_a_config() {
     assert_eq!(s.ok + s.refused + s.failed + s.edge_of_reach + s.no_path, 1);
     // A failure keeps its file; anything else writes nothing.
     let kept = std::fs::read_dir(dir.path()).expect("dir").count();
-    assert_eq!(kept > 0, s.failed > 0);
+    assert_eq!(kept > 0, s.failed + s.verdict_failed > 0);
+}
+
+/// Seed 1's placement 2 of the whole reach: taught on the move with the
+/// nominal sensor tool (0.8, −0.5, 1.2 mm off) and an unmeasured clock
+/// (7.3 ms), its replay on the move failed the verdict (RMS ys 156 µm);
+/// 467 of 468 placements did.
+#[test]
+fn a_replay_on_the_move_runs_on_the_placements_own_calibrations_and_passes() {
+    let cfg = SweepConfig {
+        placements: Placements::Full(3),
+        jobs: Job::parse("replay", "move").expect("job"),
+        noise: NoiseChoice::Paper,
+        seed: 1,
+        only: Some(2),
+        keep: None,
+        progress: false,
+    };
+    let r = sweep(&paper(NoisePreset::None), &cfg).expect("swept");
+    let s = &r.sweeps[0];
+    assert_eq!((s.ok, s.failed), (1, 0), "{:?}", s.results[0]);
+    assert_eq!(s.results[0].verdict_pass, Some(true), "{:?}", s.results[0]);
+}
+
+#[test]
+fn a_kept_teach_failure_gives_the_calibrated_tool_and_clock_to_its_command() {
+    let base = paper(NoisePreset::Paper);
+    let d = draw_cell(&base, &FULL_VOLUME, 1, 5).expect("draws")[0];
+    let (_, text) = as_written(&placed_cell(&base, &d).expect("placed")).expect("written");
+    let tool = Location::trans(0.4, -0.3, 250.9, 0.0, 0.0, 0.0);
+    let clock = seampilot::model::timing::SensorClock {
+        offset_ms: 7.25,
+        drift_ppm: 28.0,
+        epoch_s: 12.5,
+    };
+    let cal = Calibrated {
+        sensor_tool: Some(tool),
+        clock: Some(clock),
+    };
+    let file = cal.tool_file(&base).expect("a tool file");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let job = Job::parse("teach", "move").expect("job")[0];
+    let commands =
+        keep_failure(dir.path(), "seed5-run000", job, &text, None, Some(&file)).expect("kept");
+    let kept = dir.path().join("seed5-run000-sensor.tool.json");
+    assert!(
+        commands[0].contains(&format!("--sensor-tool {}", kept.display())),
+        "{commands:?}"
+    );
+    let back = seampilot::files::tool::ToolFile::load(&kept).expect("loads");
+    assert!(back.location().approx_eq(&tool, 1e-12, 1e-12));
+    assert_eq!(back.timing.expect("a clock").clock(), clock);
+    // Nothing calibrated: no file, and the command has no --sensor-tool.
+    assert!(Calibrated::default().tool_file(&base).is_none());
 }

@@ -30,7 +30,7 @@ use anyhow::{anyhow, bail};
 use serde::Serialize;
 
 pub use report::{SweepArgs, keep_failure, reproduce_commands, run};
-pub use runs::{Outcome, RunEnd, classify};
+pub use runs::{Calibrated, Outcome, RunEnd, classify};
 pub use volume::{CellPlacement, FULL_VOLUME, PartPose, VolumeBounds};
 
 use crate::sim::Scenario;
@@ -354,9 +354,14 @@ pub fn sweep(base: &Scenario, cfg: &SweepConfig) -> anyhow::Result<SweepReport> 
         None => all.iter().enumerate().collect(),
     };
     let whole_reach = matches!(cfg.placements, Placements::Full(_));
+    // Where a placement's own calibrations are refused (its plates out of
+    // reach), the tool and the clock are still the cell's: calibrated where
+    // the scenario itself puts the plates, once.
+    let mut elsewhere: Option<Calibrated> = None;
     let mut results: Vec<Vec<PlacementResult>> = vec![Vec::new(); cfg.jobs.len()];
     for (k, at) in chosen {
         let mut taught: Vec<(Method, Option<crate::backend::teach::TeachReport>)> = Vec::new();
+        let mut cal = Calibrated::default();
         for (j, &job) in cfg.jobs.iter().enumerate() {
             let raw = placed(&base, at, job)?;
             let (sc, text) = match as_written(&raw) {
@@ -381,9 +386,22 @@ pub fn sweep(base: &Scenario, cfg: &SweepConfig) -> anyhow::Result<SweepReport> 
                 Err(e) => return Err(e),
             };
             let comfortable = comfort::comfortable(&sc, job, whole_reach);
-            let end = run_job(&sc, job, &mut taught);
-            let reproduce = match (&end.outcome, &cfg.keep) {
-                (Outcome::Failed(_), Some(dir)) => {
+            if matches!(job.procedure, Procedure::Teach | Procedure::Replay) {
+                cal = calibrations_before(&sc, &cfg.jobs, cal);
+                if cal.sensor_tool.is_none() || cal.clock.is_none() {
+                    let there = *elsewhere.get_or_insert_with(|| {
+                        calibrations_before(&base, &[], Calibrated::default())
+                    });
+                    cal = there.and(cal);
+                }
+            }
+            let end = run_job(&sc, job, &mut taught, &cal);
+            cal = chain(cal, job, &end);
+            // A replay that visited every location but failed its verdict
+            // is kept as well: the path is the finding.
+            let kept = matches!(end.outcome, Outcome::Failed(_)) || end.verdict_pass == Some(false);
+            let reproduce = match &cfg.keep {
+                Some(dir) if kept => {
                     // One file per placement of the whole cell (every job
                     // ran on it); one per job in the front box.
                     let stem = if whole_reach {
@@ -391,12 +409,17 @@ pub fn sweep(base: &Scenario, cfg: &SweepConfig) -> anyhow::Result<SweepReport> 
                     } else {
                         format!("seed{}-run{k:03}-{}", cfg.seed, job.procedure_name())
                     };
+                    let tool = match job.procedure {
+                        Procedure::Teach | Procedure::Replay => cal.tool_file(&sc),
+                        _ => None,
+                    };
                     Some(report::keep_failure(
                         dir,
                         &stem,
                         job,
                         &text,
                         end.path.as_deref(),
+                        tool.as_ref(),
                     )?)
                 }
                 _ => None,
@@ -438,26 +461,60 @@ fn run_job(
     sc: &Scenario,
     job: Job,
     taught: &mut Vec<(Method, Option<crate::backend::teach::TeachReport>)>,
+    cal: &Calibrated,
 ) -> RunEnd {
     match job.procedure {
         Procedure::Teach => {
-            let (r, end) = runs::run_teach(sc, job.method);
+            let (r, end) = runs::run_teach(sc, job.method, cal);
             taught.push((job.method, r));
             end
         }
         Procedure::Replay => {
             if !taught.iter().any(|(m, _)| *m == job.method) {
-                let (r, _) = runs::run_teach(sc, job.method);
+                let (r, _) = runs::run_teach(sc, job.method, cal);
                 taught.push((job.method, r));
             }
             let r = taught
                 .iter()
                 .find(|(m, _)| *m == job.method)
                 .and_then(|(_, r)| r.as_ref());
-            runs::run_replay(sc, job.method, r)
+            runs::run_replay(sc, job.method, r, cal)
         }
-        _ => runs::run_calibration(sc, job),
+        _ => runs::run_calibration(sc, job, cal),
     }
+}
+
+/// What `end` of `job` adds to the placement's calibrations: the best TCP
+/// method's tool over the paper's, the clock.
+fn chain(cal: Calibrated, job: Job, end: &RunEnd) -> Calibrated {
+    let mut got = end.calibrated;
+    if job.procedure == Procedure::Tcp && job.method != Method::Best && cal.sensor_tool.is_some() {
+        got.sensor_tool = None;
+    }
+    cal.and(got)
+}
+
+/// A teach or replay swept without the calibrations before it: run them
+/// first, uncounted, as an integrator would (the TCP by the best method,
+/// then the clock with that tool), once per placement.
+fn calibrations_before(sc: &Scenario, jobs: &[Job], cal: Calibrated) -> Calibrated {
+    let has = |p: Procedure| jobs.iter().any(|j| j.procedure == p);
+    let mut cal = cal;
+    if !has(Procedure::Tcp) && cal.sensor_tool.is_none() {
+        let job = Job {
+            procedure: Procedure::Tcp,
+            method: Method::Best,
+        };
+        cal = chain(cal, job, &runs::run_calibration(sc, job, &cal));
+    }
+    if !has(Procedure::Timing) && cal.clock.is_none() {
+        let job = Job {
+            procedure: Procedure::Timing,
+            method: Method::Best,
+        };
+        cal = chain(cal, job, &runs::run_calibration(sc, job, &cal));
+    }
+    cal
 }
 
 /// Count one job's runs.

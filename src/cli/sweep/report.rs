@@ -159,9 +159,16 @@ pub fn cause_key(cause: &str) -> String {
 
 /// The commands that rerun `job` from its kept scenario file (and path file).
 #[must_use]
-pub fn reproduce_commands(job: Job, scenario: &Path, path: Option<&Path>) -> Vec<String> {
+pub fn reproduce_commands(
+    job: Job,
+    scenario: &Path,
+    path: Option<&Path>,
+    tool: Option<&Path>,
+) -> Vec<String> {
     let f = scenario.display();
     let method = job.method_name();
+    // The sensor tool (and clock) the calibrations before it gave.
+    let t = tool.map_or_else(String::new, |t| format!(" --sensor-tool {}", t.display()));
     match job.procedure {
         Procedure::Tcp => vec![format!(
             "seampilot calibrate-tcp --scenario {f} --method {method} --no-verify"
@@ -171,7 +178,7 @@ pub fn reproduce_commands(job: Job, scenario: &Path, path: Option<&Path>) -> Vec
         )],
         Procedure::Timing => vec![format!("seampilot calibrate-timing --scenario {f}")],
         Procedure::Teach => vec![format!(
-            "seampilot teach --scenario {f} --method {method} --step-mm {TEACH_STEP_MM}"
+            "seampilot teach --scenario {f}{t} --method {method} --step-mm {TEACH_STEP_MM}"
         )],
         Procedure::Replay => {
             let on_the_move = if job.method == Method::Move {
@@ -181,9 +188,9 @@ pub fn reproduce_commands(job: Job, scenario: &Path, path: Option<&Path>) -> Vec
             };
             let p = path.map_or_else(|| "PATH.path.json".to_owned(), |p| p.display().to_string());
             vec![
-                format!("seampilot replay --scenario {f} --path {p}{on_the_move}"),
+                format!("seampilot replay --scenario {f}{t} --path {p}{on_the_move}"),
                 format!(
-                    "(the path was taught there by: seampilot teach --scenario {f} --method {method} --step-mm {TEACH_STEP_MM})"
+                    "(the path was taught there by: seampilot teach --scenario {f}{t} --method {method} --step-mm {TEACH_STEP_MM})"
                 ),
             ]
         }
@@ -202,6 +209,7 @@ pub fn keep_failure(
     job: Job,
     scenario_text: &str,
     path_text: Option<&str>,
+    tool: Option<&crate::files::tool::ToolFile>,
 ) -> anyhow::Result<Vec<String>> {
     std::fs::create_dir_all(dir).with_context(|| format!("--keep: {}", dir.display()))?;
     let file = dir.join(format!("{stem}.toml"));
@@ -214,7 +222,20 @@ pub fn keep_failure(
         }
         None => None,
     };
-    Ok(reproduce_commands(job, &file, path_file.as_deref()))
+    let tool_file = match tool {
+        Some(t) => {
+            let f = dir.join(format!("{stem}-sensor.tool.json"));
+            t.save(&f).with_context(|| format!("{}", f.display()))?;
+            Some(f)
+        }
+        None => None,
+    };
+    Ok(reproduce_commands(
+        job,
+        &file,
+        path_file.as_deref(),
+        tool_file.as_deref(),
+    ))
 }
 
 /// One line on stderr after placement `k`: what each job did there.

@@ -14,6 +14,15 @@
 //!   reach and teaching stopped there keeping what it taught;
 //! - **failed part way**: anything else;
 //! - **no path** (replay only): the teach before it left nothing to replay.
+//!
+//! The procedures run in the order an integrator runs them, each on what the
+//! ones before it gave ([`Calibrated`]): teaching and replay with the sensor
+//! tool the TCP calibration measured at that placement and the clock the
+//! timing calibration measured with it. Taught with the nominal tool (1–2 mm
+//! off) and an unmeasured clock (7 ms), a path taught on the move was one the
+//! replay could not verify at 467 of 468 placements: the tool's error turns
+//! with the flange, and a path taught in other orientations than it is
+//! replayed in keeps it.
 
 use super::comfort::{beyond_reach, teach_workpiece};
 use super::{Job, Method, Procedure};
@@ -25,7 +34,9 @@ use crate::backend::teach::{
     ReplayParams, TeachEnd, TeachMethod, TeachParams, TeachReport, replay, teach,
 };
 use crate::files::path::PathFile;
+use crate::files::tool::{TimingRecord, ToolFile};
 use crate::geometry::Location;
+use crate::model::timing::SensorClock;
 use crate::sim::Scenario;
 use crate::sim::monte_carlo::{ProcedureMotion, SimRunError, counted_on_sim, timing_on_sim};
 
@@ -119,6 +130,68 @@ pub struct RunEnd {
     /// A replay: the text of the path file it replayed (`replay --path`
     /// reads these very numbers back).
     pub path: Option<String>,
+    /// What a calibration gave the procedures after it.
+    pub calibrated: Calibrated,
+}
+
+/// What the calibrations at one placement gave the procedures after them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Calibrated {
+    /// The sensor tool a TCP calibration measured.
+    pub sensor_tool: Option<Location>,
+    /// The sensor's clock the timing calibration measured.
+    pub clock: Option<SensorClock>,
+}
+
+impl Calibrated {
+    /// Both, `later` where it has one.
+    #[must_use]
+    pub fn and(self, later: Self) -> Self {
+        Self {
+            sensor_tool: later.sensor_tool.or(self.sensor_tool),
+            clock: later.clock.or(self.clock),
+        }
+    }
+
+    /// `sc` with the calibrated sensor tool as the one the cell assumes.
+    #[must_use]
+    pub fn apply(&self, sc: &Scenario) -> Scenario {
+        let mut sc = sc.clone();
+        if let Some(tool) = self.sensor_tool {
+            sc.sensor_tool.assumed = tool;
+        }
+        sc
+    }
+
+    /// The clock teaching and replay on the move pair readings with.
+    #[must_use]
+    pub fn sensor_clock(&self) -> SensorClock {
+        self.clock.unwrap_or(SensorClock::SAME)
+    }
+
+    /// The tool file a rerun gives as `--sensor-tool` (the assumed tool of
+    /// `sc` where none was calibrated), `None` where nothing was.
+    #[must_use]
+    pub fn tool_file(&self, sc: &Scenario) -> Option<ToolFile> {
+        if self.sensor_tool.is_none() && self.clock.is_none() {
+            return None;
+        }
+        let tool = self.sensor_tool.unwrap_or(sc.sensor_tool.assumed);
+        let mut f = ToolFile::new(
+            "sensor (calibrated by the sweep)",
+            Some(ToolKind::Sensor),
+            &tool,
+        );
+        f.timing = self.clock.map(|c| TimingRecord {
+            offset_ms: c.offset_ms,
+            drift_ppm: c.drift_ppm,
+            epoch_s: c.epoch_s,
+            sigma_ms: 0.0,
+            date: crate::files::now_rfc3339(),
+            cell: "workspace-sweep".into(),
+        });
+        Some(f)
+    }
 }
 
 impl RunEnd {
@@ -131,6 +204,7 @@ impl RunEnd {
             moves: motion.moves,
             verdict_pass: None,
             path: None,
+            calibrated: Calibrated::default(),
         }
     }
 }
@@ -150,11 +224,12 @@ pub fn teach_params(method: Method) -> TeachParams {
 
 /// A teach of `sc`'s seam on a fresh cell: the report (if it ran) and the
 /// outcome.
-pub fn run_teach(sc: &Scenario, method: Method) -> (Option<TeachReport>, RunEnd) {
-    let p = teach_params(method);
+pub fn run_teach(sc: &Scenario, method: Method, cal: &Calibrated) -> (Option<TeachReport>, RunEnd) {
+    let mut p = teach_params(method);
+    p.sensor_clock = cal.sensor_clock();
     let seam_mm = teach_workpiece(sc).map_or(0.0, |w| w.arc_at(w.u_range().1));
     let (result, motion) = counted_on_sim(
-        sc.clone(),
+        cal.apply(sc),
         ToolKind::Sensor,
         |l| l.teach_start,
         "teach start",
@@ -193,12 +268,18 @@ fn path_as_saved(r: &TeachReport) -> Result<(PathFile, String), String> {
 }
 
 /// A replay of what the teach `taught` at `sc` (none: it gave no path).
-pub fn run_replay(sc: &Scenario, method: Method, taught: Option<&TeachReport>) -> RunEnd {
+pub fn run_replay(
+    sc: &Scenario,
+    method: Method,
+    taught: Option<&TeachReport>,
+    cal: &Calibrated,
+) -> RunEnd {
     let no_path = |why: String| RunEnd {
         outcome: Outcome::NoPath(why),
         moves: 0,
         verdict_pass: None,
         path: None,
+        calibrated: Calibrated::default(),
     };
     let Some(r) = taught else {
         return no_path("the teach before it did not run to a path".into());
@@ -214,6 +295,7 @@ pub fn run_replay(sc: &Scenario, method: Method, taught: Option<&TeachReport>) -
         Err(e) => return no_path(format!("the taught path does not read back: {e}")),
     };
     let mut p = ReplayParams::for_path(&path, ToolKind::Sensor);
+    p.sensor_clock = cal.sensor_clock();
     if method == Method::Move {
         p.on_the_move = true;
         p.speed_mm_s = REPLAY_SPEED_MM_S;
@@ -224,7 +306,7 @@ pub fn run_replay(sc: &Scenario, method: Method, taught: Option<&TeachReport>) -
         .map(|first| *first * Location::translation(0.0, 0.0, -p.approach_mm));
     let planned = p.locations.len();
     let counted = counted_on_sim(
-        sc.clone(),
+        cal.apply(sc),
         ToolKind::Sensor,
         |_| approach,
         "approach of the path's first location",
@@ -247,7 +329,7 @@ pub fn run_replay(sc: &Scenario, method: Method, taught: Option<&TeachReport>) -
 }
 
 /// Run a calibration `job` (tcp, focus, timing) at `sc`.
-pub fn run_calibration(sc: &Scenario, job: Job) -> RunEnd {
+pub fn run_calibration(sc: &Scenario, job: Job, cal: &Calibrated) -> RunEnd {
     match job.procedure {
         Procedure::Tcp => {
             let p = TcpParams {
@@ -259,16 +341,21 @@ pub fn run_calibration(sc: &Scenario, job: Job) -> RunEnd {
                 verify: false,
                 ..TcpParams::default()
             };
-            RunEnd::of(
-                counted_on_sim(
-                    sc.clone(),
-                    ToolKind::Sensor,
-                    |l| l.calibration_start,
-                    "calibration start pose",
-                    |cell, ctx| calibrate_tcp(cell, ctx, &p),
-                ),
-                |_| Outcome::Ok,
-            )
+            let counted = counted_on_sim(
+                sc.clone(),
+                ToolKind::Sensor,
+                |l| l.calibration_start,
+                "calibration start pose",
+                |cell, ctx| calibrate_tcp(cell, ctx, &p),
+            );
+            let tool = counted
+                .0
+                .as_ref()
+                .ok()
+                .map(|r| Location::from_array(r.calibration.calibrated_tool));
+            let mut end = RunEnd::of(counted, |_| Outcome::Ok);
+            end.calibrated.sensor_tool = tool;
+            end
         }
         Procedure::Focus => {
             let p = FocusParams {
@@ -290,12 +377,17 @@ pub fn run_calibration(sc: &Scenario, job: Job) -> RunEnd {
                 |_| Outcome::Ok,
             )
         }
-        _ => RunEnd::of(
-            timing_on_sim(
-                sc.clone(),
+        _ => {
+            // With the tool the TCP calibration gave, as `calibrate-timing
+            // --sensor-tool` runs.
+            let counted = timing_on_sim(
+                cal.apply(sc),
                 &crate::backend::timing_cal::TimingParams::default(),
-            ),
-            |_| Outcome::Ok,
-        ),
+            );
+            let clock = counted.0.as_ref().ok().map(|r| r.clock);
+            let mut end = RunEnd::of(counted, |_| Outcome::Ok);
+            end.calibrated.clock = clock;
+            end
+        }
     }
 }
