@@ -228,14 +228,15 @@ fn a_bad_measurement_is_flagged_and_left_out() {
         truth,
         FLAT,
     ));
-    // Without noise, center on seam takes two averaged readings (16 each),
-    // then every pose 10: readings 82..92 are the sixth pose's.
+    // Without noise, the pre-flight reads the start once and center on seam
+    // twice (16 readings each), then every pose 10: readings 98..108 are
+    // the sixth pose's.
     let inner = std::mem::replace(&mut cell.sensor, Box::new(NoSensor));
     cell.sensor = Box::new(Corrupting {
         inner,
         n: 0,
-        from: 32 + 50,
-        to: 32 + 60,
+        from: 48 + 50,
+        to: 48 + 60,
         offset_mm: 0.4,
     });
     let p = TcpParams {

@@ -292,6 +292,33 @@ fn a_replay_on_the_move_runs_on_the_placements_own_calibrations_and_passes() {
     assert_eq!(s.results[0].verdict_pass, Some(true), "{:?}", s.results[0]);
 }
 
+/// Seed 1's placements 57 and 254 of the whole reach: the paper TCP
+/// calibration's first centring turned the pose 2° about xs and left the
+/// +16° tilt about xA 4.4 mm out of reach (57); the centring's straight
+/// correction crossed the wrist singularity (254). Both failed part way.
+#[test]
+fn the_paper_tcp_calibration_completes_where_its_centring_turned_or_crossed_the_wrist() {
+    for k in [57, 254] {
+        let cfg = SweepConfig {
+            placements: Placements::Full(500),
+            jobs: Job::parse("tcp", "paper").expect("job"),
+            noise: NoiseChoice::Paper,
+            seed: 1,
+            only: Some(k),
+            keep: None,
+            progress: false,
+        };
+        let r = sweep(&paper(NoisePreset::None), &cfg).expect("swept");
+        let s = &r.sweeps[0];
+        assert_eq!(
+            (s.ok, s.failed),
+            (1, 0),
+            "placement {k}: {:?}",
+            s.results[0]
+        );
+    }
+}
+
 #[test]
 fn a_kept_teach_failure_gives_the_calibrated_tool_and_clock_to_its_command() {
     let base = paper(NoisePreset::Paper);

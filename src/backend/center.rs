@@ -56,6 +56,9 @@ pub struct Centered {
     pub point: SeamPoint,
     /// Corrections made.
     pub steps: usize,
+    /// Moves made: one per correction, more where one went through joint
+    /// space.
+    pub moves: usize,
 }
 
 /// Servo the active tool's TCP onto the seam.
@@ -73,6 +76,8 @@ pub fn center_on_seam(
         .state()
         .during("reading the robot's location")?
         .tcp;
+    // Moves beyond one per correction (a joint-space way has several).
+    let mut extra_moves = 0;
     for step in 0..=p.max_steps {
         ctx.checkpoint()?;
         let (reading, point) = read_at(cell, ctx, p, "center on seam", loc)?;
@@ -87,6 +92,7 @@ pub fn center_on_seam(
                 location: loc,
                 point,
                 steps: step,
+                moves: step + extra_moves,
             });
         }
         if step == p.max_steps {
@@ -96,9 +102,36 @@ pub fn center_on_seam(
         let target =
             loc * Location::translation(point.xs_mm, point.ys_mm, point.zs_mm) * Location::rx(rho);
         ctx.checkpoint()?;
-        cell.robot
+        match cell
+            .robot
             .move_to(&MoveRequest::guided(target, p.speed_mm_s, reading))
-            .during("centering on the seam")?;
+        {
+            Ok(_) => {}
+            // The straight correction passes the wrist singularity (J4 and
+            // J6 would swap by tens of degrees over a millimetre: seed 1's
+            // placement 254 of 500): the same pose by a planned joint-space
+            // way instead, on the same valid reading.
+            Err(
+                e @ super::devices::DeviceError::Refused(
+                    super::guard::SafetyError::ConfigurationChange { .. },
+                ),
+            ) => {
+                let state = cell.robot.state().during("reading the robot's joints")?;
+                let flange = target * state.tool.inverse();
+                let model = cell.robot.model().clone();
+                let Some(q) =
+                    crate::geometry::posture::best_solution(&model, &flange, &state.joints)
+                else {
+                    return Err::<Centered, _>(e).during("centering on the seam");
+                };
+                let params = super::motion::TransferParams::automatic(p.speed_mm_s);
+                let r =
+                    super::motion::transfer(cell, ctx, &target, &q, &params, "the centred pose")?;
+                extra_moves += r.moves.saturating_sub(1);
+            }
+            // STOP and the rest as every move reports them.
+            Err(e) => return Err::<Centered, _>(e).during("centering on the seam"),
+        }
         loc = target;
     }
     Err(ProcedureError::Failed(format!(
@@ -161,7 +194,7 @@ pub fn align_with_seam(
     p: &CenterParams,
 ) -> Result<Aligned, ProcedureError> {
     let mut c = center_on_seam(cell, ctx, p)?;
-    let mut moves = c.steps;
+    let mut moves = c.moves;
     let mut yaw_deg = 0.0;
     for _ in 0..4 {
         let mut ys = [0.0; 2];
@@ -190,7 +223,7 @@ pub fn align_with_seam(
         moves += 1;
         yaw_deg += psi_deg;
         c = center_on_seam(cell, ctx, p)?;
-        moves += c.steps;
+        moves += c.moves;
         if psi_deg.abs() < ALIGN_TOL_DEG {
             break;
         }

@@ -279,7 +279,7 @@ fn body(
         &reference,
         [p.theta_deg[0], p.theta_deg[1], 0.0],
         crate::backend::tcp::TcpMethod::Best,
-        p.scan.coarse_range_mm,
+        &crate::backend::tcp::preflight::Slack::scans(p.scan.coarse_range_mm),
         cell.robot.guard_limits(),
     )
     .map_err(|mut e| {

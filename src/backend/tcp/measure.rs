@@ -137,9 +137,16 @@ impl Motion {
                     Some(q)
                 })
                 .ok_or_else(|| {
-                    ProcedureError::Failed(format!(
+                    let during = format!(
                         "{what} is not reachable in the planned configuration {config}, nor in any other"
-                    ))
+                    );
+                    match model.inverse_all(&flange, &seed) {
+                        Err(k) => ProcedureError::Device {
+                            during,
+                            source: DeviceError::Unreachable(k),
+                        },
+                        Ok(_) => ProcedureError::Failed(during),
+                    }
                 })?;
             let r = crate::backend::motion::transfer(
                 cell,
@@ -325,6 +332,14 @@ pub fn pose_impossible(e: &DeviceError) -> bool {
                 SafetyError::StepTooLarge { .. } | SafetyError::RotationTooLarge { .. }
             )
         )
+}
+
+/// Was this a pose of the set that the arm cannot reach (out of reach,
+/// past a joint limit, or a way the guard refuses as impossible)?
+#[must_use]
+pub fn pose_out_of_reach(e: &ProcedureError) -> bool {
+    matches!(e, ProcedureError::Device { source, .. }
+        if matches!(source, DeviceError::Unreachable(_)) || pose_impossible(source))
 }
 
 /// A reading and where it was taken.

@@ -126,7 +126,11 @@ impl Default for TcpParams {
             sensor_um: 40.0,
             xs_term: true,
             search_tol_mm: 0.1,
-            search_max_steps: 8,
+            // With the paper's noise one correction leaves the signal
+            // within ±0.1 mm about half the time (its error is 0.1–0.2 mm
+            // there, seed 134 of the Monte Carlo): 8 steps failed 1 run in
+            // 400, 16 leave about 1 in 10⁴ and cost nothing where it settles.
+            search_max_steps: 16,
             plan: PlanParams::default(),
             reject_chi2: best::DEFAULT_REJECT_CHI2,
             center: CenterParams::default(),
@@ -329,6 +333,18 @@ fn body(
         });
     }
     let start = motion.at;
+    // Where the centring will take the start, by its first reading: the
+    // pose sets of every iteration sit there (a seam not in view is the
+    // centring's to report).
+    let slack = if p.center.correct_rho {
+        match motion.read(cell, ctx, p.center.samples, "the start") {
+            Ok(point) => preflight::Slack::centring(&point, p.center.tol_rho_deg),
+            Err(ProcedureError::SeamLost { .. }) => preflight::Slack::default(),
+            Err(e) => return Err(e),
+        }
+    } else {
+        preflight::Slack::default()
+    };
     // Pre-flight: the whole pose set in one posture before the first move
     // (angles reduced symmetrically where the placement asks, and said).
     let reference = cell
@@ -354,7 +370,7 @@ fn body(
         &reference,
         angles,
         p.method,
-        0.0,
+        &slack,
         keep_out,
     )
     .map_err(ProcedureError::NotPossibleHere)?;
@@ -498,7 +514,7 @@ fn run_best(
         message: "center on seam".into(),
     });
     let c = center_on_seam(cell, ctx, &p.center)?;
-    motion.moves += c.steps;
+    motion.moves += c.moves;
     motion.readings += (c.steps + 1) * p.center.samples;
     motion.at = c.location;
     let base = c.location;

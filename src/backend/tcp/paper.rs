@@ -14,7 +14,9 @@ use super::error_table::{
     ErrorModel, ErrorRow, ErrorTableParams, best_rows, error_row, error_table,
 };
 use super::iteration::{Iterated, StepResult, StopRule, iterate};
-use super::measure::{MeasureSettings, Motion, RotationSet, SetSpec, rotation_set};
+use super::measure::{
+    MeasureSettings, Motion, RotationSet, SetSpec, pose_out_of_reach, rotation_set,
+};
 use crate::backend::cell::Cell;
 use crate::backend::center::{CenterParams, center_on_seam};
 use crate::backend::procedure::{Axis, ProcedureContext, ProcedureError, ProcedureEvent};
@@ -97,6 +99,57 @@ pub fn predicted_sigma_mm(s: &PaperSettings, choice: &[ComponentChoice; 3]) -> [
     })
 }
 
+/// Steps a tilt narrows by where this iteration's pose set is out of reach (deg).
+pub const NARROW_STEP_DEG: f64 = 2.0;
+/// The narrowest tilt, as a share of the planned one: the pre-flight's floor.
+pub const NARROWEST_SHARE: f64 = 0.5;
+
+/// A rotation set at ±`theta_deg` about `axis`, narrowed by
+/// [`NARROW_STEP_DEG`] (down to [`NARROWEST_SHARE`] of it) where a pose is
+/// out of reach. The pre-flight plans the start's pose set, where the first
+/// centring will put it and 3 mm around; this iteration's centred pose can
+/// still be turned a degree or two more (the centring's ρs noise, a new
+/// tool): at the edge of reach that left a tilt 1–4 mm out of reach part way
+/// (seed 1, placements 57, 92, 258, 422, 491 of 500). Eq. 3 takes the angle
+/// used: each iteration measures its sets afresh.
+#[allow(clippy::too_many_arguments)] // the set's description, one by one
+fn narrowing(
+    cell: &mut Cell,
+    ctx: &mut dyn ProcedureContext,
+    motion: &mut Motion,
+    base: &Location,
+    axis: Axis,
+    method: LMethod,
+    theta_deg: f64,
+    measure: &MeasureSettings,
+) -> Result<RotationSet, ProcedureError> {
+    let mut theta = theta_deg;
+    loop {
+        let spec = SetSpec {
+            axis,
+            method,
+            theta_deg: theta,
+        };
+        match rotation_set(cell, ctx, motion, base, spec, measure) {
+            Err(e)
+                if pose_out_of_reach(&e)
+                    && theta - NARROW_STEP_DEG >= NARROWEST_SHARE * theta_deg - 1e-9 =>
+            {
+                theta -= NARROW_STEP_DEG;
+                ctx.emit(ProcedureEvent::Log {
+                    message: format!(
+                        "rotations about {}A narrowed to ±{theta:.0}° in this iteration: {e}",
+                        axis.name()
+                    ),
+                });
+                motion.resync(cell)?;
+                motion.move_to(cell, ctx, base, "the centred pose")?;
+            }
+            other => return other,
+        }
+    }
+}
+
 /// Run the paper's procedure from the robot's current pose with `assumed` as
 /// the first tool.
 ///
@@ -129,7 +182,7 @@ pub fn run(
         });
         motion.move_to(cell, ctx, &base, "the seam")?;
         let c = center_on_seam(cell, ctx, &s.center)?;
-        motion.moves += c.steps;
+        motion.moves += c.moves;
         motion.readings += (c.steps + 1) * s.center.samples;
         motion.at = c.location;
         base = c.location;
@@ -143,13 +196,16 @@ pub fn run(
                     method.name()
                 ),
             });
-            let theta = s.theta_deg[axis.index()];
-            let spec = SetSpec {
+            done.push(narrowing(
+                cell,
+                ctx,
+                motion,
+                &base,
                 axis,
                 method,
-                theta_deg: theta,
-            };
-            done.push(rotation_set(cell, ctx, motion, &base, spec, &s.measure)?);
+                s.theta_deg[axis.index()],
+                &s.measure,
+            )?);
         }
         motion.move_to(cell, ctx, &base, "the centred pose")?;
         let v_mm: [f64; 3] = std::array::from_fn(|i| {

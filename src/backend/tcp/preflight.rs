@@ -19,21 +19,80 @@ const REDUCE_STEP_DEG: f64 = 2.0;
 
 /// How far the poses of a calibration drift from the planned ones (mm): each
 /// iteration re-centres the pose on the seam and corrects the tool, by up to
-/// a millimetre or two (SPEC §2.1's assumed tools are off by about 1 mm).
+/// a millimetre or two (SPEC §2.1's assumed tools are off by about 1 mm;
+/// seed 1's placement 48 moved its flange by 2.8 mm at iteration 2).
 const DRIFT_MM: f64 = 3.0;
 
-/// Every pose is planned shifted by [`DRIFT_MM`] along each world axis too,
-/// so a later iteration's pose set is inside the posture the pre-flight
-/// chose (issue 23: "xA −12° is not reachable in the planned configuration"
-/// after 5 motions, at a placement near the edge of reach).
-const DRIFT_SHIFTS_MM: [[f64; 3]; 6] = [
-    [DRIFT_MM, 0.0, 0.0],
-    [-DRIFT_MM, 0.0, 0.0],
-    [0.0, DRIFT_MM, 0.0],
-    [0.0, -DRIFT_MM, 0.0],
-    [0.0, 0.0, DRIFT_MM],
-    [0.0, 0.0, -DRIFT_MM],
-];
+/// Every pose is planned shifted by [`DRIFT_MM`] along each world axis and
+/// each diagonal too, so a later iteration's pose set is inside the posture
+/// the pre-flight chose (issue 23: "xA −12° is not reachable in the planned
+/// configuration" after 5 motions, at a placement near the edge of reach).
+/// The reach is a sphere's: what matters is the drift's radial part, and
+/// over these 14 directions some one has at least 0.8 of any drift's.
+fn drift_shifts_mm() -> impl Iterator<Item = [f64; 3]> {
+    let d = DRIFT_MM;
+    let c = DRIFT_MM / 3f64.sqrt();
+    let axes = [
+        [d, 0.0, 0.0],
+        [-d, 0.0, 0.0],
+        [0.0, d, 0.0],
+        [0.0, -d, 0.0],
+        [0.0, 0.0, d],
+        [0.0, 0.0, -d],
+    ];
+    let diagonals = (0..8).map(move |k| {
+        let sign = |bit: usize| if k & bit == 0 { c } else { -c };
+        [sign(1), sign(2), sign(4)]
+    });
+    axes.into_iter().chain(diagonals)
+}
+
+/// What a procedure adds to its planned poses while it runs, which the
+/// pre-flight plans for too.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Slack {
+    /// Each pose also moves ±this along world z (the laser-focus
+    /// calibration's caustic scans) (mm).
+    pub scan_depth_mm: f64,
+    /// The centred pose may end at `base * c` for these `c`: the centring
+    /// moves the start by what its reading says (ys, zs, and ρs about xs) to
+    /// within its tolerance ([`Slack::centring`]). Each corrected base's pose
+    /// set is planned too (seed 1's placement 57: a 2° turn moved the flange
+    /// 8.7 mm, 4.4 mm out of reach).
+    pub base_corrections: Vec<Location>,
+}
+
+impl Slack {
+    /// Scans of ±`depth_mm`, no centring.
+    #[must_use]
+    pub fn scans(depth_mm: f64) -> Self {
+        Self {
+            scan_depth_mm: depth_mm,
+            base_corrections: Vec::new(),
+        }
+    }
+
+    /// Where centring on the seam takes the start, by the start's reading
+    /// `point`: its translation, and its ρs turn where that is above the
+    /// centring's tolerance `tol_rho_deg` (below it the centring does not
+    /// turn). The centring's noise, and a later iteration's re-centring, can
+    /// still turn it by a degree or two more: not planned for (at the edge of
+    /// reach that refused 10 placements of 500 that calibrate), but met
+    /// as it comes ([`super::measure::rotation_set`] narrows that tilt).
+    #[must_use]
+    pub fn centring(point: &crate::backend::devices::SeamPoint, tol_rho_deg: f64) -> Self {
+        let shift = Location::translation(point.xs_mm, point.ys_mm, point.zs_mm);
+        let turn = if point.rho_deg.abs() > tol_rho_deg {
+            point.rho_deg
+        } else {
+            0.0
+        };
+        Self {
+            scan_depth_mm: 0.0,
+            base_corrections: vec![shift * Location::rx(turn)],
+        }
+    }
+}
 
 /// The pose set: the centred pose, then ±θ about x, y and z of it.
 #[must_use]
@@ -122,7 +181,14 @@ pub fn fit_with_depth(
     depth_mm: f64,
 ) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
     fit_clear(
-        model, tool, base, reference, theta_deg, method, depth_mm, None,
+        model,
+        tool,
+        base,
+        reference,
+        theta_deg,
+        method,
+        &Slack::scans(depth_mm),
+        None,
     )
 }
 
@@ -143,32 +209,36 @@ pub fn fit_clear(
     reference: &Joints,
     theta_deg: [f64; 3],
     method: TcpMethod,
-    depth_mm: f64,
+    slack: &Slack,
     limits: Option<&crate::model::SafetyLimits>,
 ) -> Result<([f64; 3], Preflight), Box<PreflightError>> {
     let mut theta = theta_deg;
     let mut adaptations = Vec::new();
+    let depth_mm = slack.scan_depth_mm;
     // Pose i of the set stays at index i (its name); after the seven come
-    // the ends of its scan, and every one of those shifted by the drift
-    // (`owner` says whose each is).
-    let expand = |poses: Vec<Location>| -> (Vec<Location>, Vec<usize>) {
-        let mut all: Vec<(Location, usize)> = poses.iter().copied().zip(0..).collect();
+    // the sets of the turned bases, the ends of every pose's scan, and every
+    // one of those shifted by the drift (`owner` says whose each is).
+    let expand = |theta: [f64; 3]| -> (Vec<Location>, Vec<usize>) {
+        let mut all: Vec<(Location, usize)> = pose_set(base, theta).into_iter().zip(0..).collect();
+        for c in &slack.base_corrections {
+            all.extend(pose_set(&(*base * *c), theta).into_iter().zip(0..));
+        }
         if depth_mm > 0.0 {
-            for (i, p) in poses.iter().enumerate() {
+            for (p, i) in all.clone() {
                 all.push((p.shift(0.0, 0.0, -depth_mm), i));
                 all.push((p.shift(0.0, 0.0, depth_mm), i));
             }
         }
         let anchors = all.clone();
         for (p, i) in anchors {
-            for d in DRIFT_SHIFTS_MM {
+            for d in drift_shifts_mm() {
                 all.push((p.shift(d[0], d[1], d[2]), i));
             }
         }
         all.into_iter().unzip()
     };
     loop {
-        let (poses, owner) = expand(pose_set(base, theta));
+        let (poses, owner) = expand(theta);
         let planned = plan_posture_keeping(model, tool, &poses, reference, Chain::Star)
             .and_then(|plan| keep_clear(model, limits, plan));
         match planned {
@@ -190,7 +260,8 @@ pub fn fit_clear(
             Err(reason) => {
                 // A scan end or a drifted copy stands for its pose.
                 let i = owner.get(reason.pose_index()).copied().unwrap_or(0);
-                let give_up = |reason| {
+                let give_up = |reason: crate::backend::motion::PostureError| {
+                    let reason = reason.with_index(i);
                     Box::new(PreflightError {
                         what: format!("{} ({} method)", pose_name(i, theta_deg), method.name()),
                         way_out: way_out(
@@ -319,7 +390,7 @@ mod tests {
             &q0,
             theta,
             TcpMethod::Paper,
-            0.0,
+            &Slack::default(),
             None,
         )
         .expect("reachable");
@@ -335,7 +406,7 @@ mod tests {
             &q0,
             theta,
             TcpMethod::Paper,
-            0.0,
+            &Slack::default(),
             Some(&limits),
         )
         .expect("fits with a smaller tilt");

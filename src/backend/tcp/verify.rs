@@ -84,7 +84,7 @@ pub fn verify(
     let t0 = cell.now_s();
     let m0 = motion.moves;
     let c = center_on_seam(cell, ctx, center)?;
-    motion.moves += c.steps;
+    motion.moves += c.moves;
     motion.readings += (c.steps + 1) * center.samples;
     motion.at = c.location;
     let base = c.location;

@@ -465,7 +465,7 @@ pub fn teach(
         total: 3,
         name: format!("teach along the seam ({} method)", p.method.name()),
     });
-    let mut s = Session::new(cell, ctx, p, writer, centered.steps);
+    let mut s = Session::new(cell, ctx, p, writer, centered.moves);
     let finish = match p.method {
         TeachMethod::Paper => steps::run(&mut s, &centered),
         TeachMethod::Best => best::run(&mut s, &centered),

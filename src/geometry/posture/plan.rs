@@ -99,6 +99,19 @@ pub enum PostureError {
 }
 
 impl PostureError {
+    /// The same error said of pose `index` (a planner's expanded pose list
+    /// names the pose its copy stands for).
+    #[must_use]
+    pub fn with_index(mut self, to: usize) -> Self {
+        match &mut self {
+            Self::Unreachable { index, .. }
+            | Self::NoCommonConfiguration { index, .. }
+            | Self::Collision { index, .. }
+            | Self::OutsideWorkspace { index, .. } => *index = to,
+        }
+        self
+    }
+
     /// The pose (0-based) the error is about.
     #[must_use]
     pub fn pose_index(&self) -> usize {
