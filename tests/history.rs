@@ -164,3 +164,92 @@ fn a_saved_calibration_is_archived_with_its_raw_report() {
             .all(|(a, b)| a.to_bits() == b.to_bits())
     );
 }
+
+/// Issue 26, case 2: eight calibrations saved at once into one data folder
+/// kept 30 entries of 40 — entries of the same second overwrote each other.
+/// Eight threads archive entries of one date: all eight are there.
+#[test]
+fn eight_archives_at_once_keep_eight_entries() {
+    let data = tempfile::tempdir().expect("temp dir");
+    let folder = history_folder(data.path());
+    for round in 0..5 {
+        let handles: Vec<_> = (0..8)
+            .map(|k| {
+                let folder = folder.clone();
+                std::thread::spawn(move || {
+                    let e = entry(
+                        ToolKind::Sensor,
+                        [f64::from(k), f64::from(round), 300.0, 0.0, 0.0, 0.0],
+                        [20.0, 20.0, 30.0],
+                        "2026-12-12T09:00:00Z",
+                    );
+                    archive(&folder, &e).expect("archives")
+                })
+            })
+            .collect();
+        let mut paths: Vec<_> = handles
+            .into_iter()
+            .map(|h| h.join().expect("no panic"))
+            .collect();
+        paths.sort();
+        paths.dedup();
+        assert_eq!(paths.len(), 8, "round {round}: {paths:?}");
+    }
+    let h = History::load(&folder);
+    assert!(h.problems.is_empty(), "{:?}", h.problems);
+    assert_eq!(h.entries.len(), 40);
+    let mut seen: Vec<[i64; 2]> = h
+        .entries
+        .iter()
+        .map(|(_, e)| [e.trans[0] as i64, e.trans[1] as i64])
+        .collect();
+    seen.sort_unstable();
+    seen.dedup();
+    assert_eq!(seen.len(), 40, "every entry its own");
+    // No temporary file left behind.
+    let left = std::fs::read_dir(&folder)
+        .expect("a folder")
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp~"))
+        .count();
+    assert_eq!(left, 0);
+}
+
+/// Issue 26, case 4: a symlink to `/dev/zero` in the history folder made
+/// `history` read 2 GB, and a FIFO there hung it. Both are named as
+/// problems at once; the good entries are listed.
+#[cfg(unix)]
+#[test]
+fn a_device_or_a_fifo_in_the_history_is_a_problem_not_a_hang() {
+    let data = tempfile::tempdir().expect("temp dir");
+    let folder = history_folder(data.path());
+    let a = entry(
+        ToolKind::Sensor,
+        [0.0, 0.0, 300.0, 0.0, 0.0, 0.0],
+        [20.0, 20.0, 30.0],
+        "2026-12-12T09:00:00Z",
+    );
+    archive(&folder, &a).expect("archives");
+    std::os::unix::fs::symlink("/dev/zero", folder.join("zero.json")).expect("symlink");
+    let made = std::process::Command::new("mkfifo")
+        .arg(folder.join("fifo.json"))
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let h = History::load(&folder);
+    assert_eq!(h.entries.len(), 1);
+    assert_eq!(h.problems.len(), 2, "{:?}", h.problems);
+    assert!(
+        h.problems
+            .iter()
+            .any(|p| p.contains("a FIFO") && p.contains("fifo.json"))
+    );
+    assert!(
+        h.problems
+            .iter()
+            .any(|p| p.contains("a device") && p.contains("zero.json"))
+    );
+    let (ok, out, err) = seampilot(data.path(), &["history"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("12 Dec 2026"), "{out}");
+}

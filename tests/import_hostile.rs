@@ -563,3 +563,64 @@ fn cli_imports_the_compound_and_refuses_with_line_and_file() {
     );
     assert!(!bad_out.exists(), "nothing written on a refusal");
 }
+
+/// Issue 26, case 5: non-ASCII text — a BOM on the first line, a zero-width
+/// space, `é` or `日` next to a name — inserted at every character boundary
+/// of each format's template. Each import is the template's value or a
+/// refusal naming a line; never a panic (the KRL importer sliced a name by
+/// a byte index and panicked on 23 such files).
+#[test]
+fn unicode_anywhere_in_a_file_is_imported_or_refused_never_a_panic() {
+    let inserts = ["\u{feff}", "\u{200b}", "é", "日", "\u{ffff}"];
+    let mut files = 0;
+    for (format, template, _) in templates() {
+        let text = template.replace("{V}", "1.5");
+        let want = import_tools(&text, format).expect("the template imports")[0].location;
+        let bounds: Vec<usize> = text
+            .char_indices()
+            .map(|(i, _)| i)
+            .chain([text.len()])
+            .collect();
+        for at in bounds {
+            for ins in inserts {
+                let mutated = format!("{}{ins}{}", &text[..at], &text[at..]);
+                files += 1;
+                let got = std::panic::catch_unwind(|| import_tools(&mutated, format))
+                    .unwrap_or_else(|_| panic!("{format}: panic on {mutated:?}"));
+                match got {
+                    Ok(found) => {
+                        // Imported: then it must be the template's tool
+                        // (the insert was where no value is).
+                        let loc = found[0].location;
+                        assert!(
+                            loc.approx_eq(&want, 1e-9, 1e-12),
+                            "{format}: {mutated:?} imported as {loc}, the template is {want}"
+                        );
+                    }
+                    Err(e) => assert!(
+                        e.line().is_some() || !e.to_string().is_empty(),
+                        "{format}: {mutated:?}: {e:?}"
+                    ),
+                }
+            }
+        }
+    }
+    assert!(files > 1000, "{files} files");
+}
+
+/// The KRL cases of the probe: a BOM before the definition and an accented
+/// name are read as the controller reads them.
+#[test]
+fn krl_reads_a_tool_after_a_bom_and_beside_an_accented_name() {
+    let want = Location::trans(1.5, 0.0, 100.0, 0.0, 0.0, 0.0);
+    let got = only(
+        "\u{feff}TOOL_DATA[1]={X 1.5,Y 0,Z 100,A 0,B 0,C 0}\n",
+        Format::Krl,
+    );
+    assert_close(&got, &want, "BOM");
+    let _ = import_tools(
+        "; outil de soudage é\nTOOL_DATA[1]={X 1.5,Y 0,Z 100,A 0,B 0,C 0}\n",
+        Format::Krl,
+    )
+    .expect("an accented comment");
+}

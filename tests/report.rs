@@ -191,3 +191,92 @@ fn a_tool_file_without_a_record_is_refused() {
     assert!(!ok && err.contains("field `calibration`"), "{err}");
     assert!(!out.exists());
 }
+
+/// XML 1.0's `Char` production (what Chromium's XHTML parser checks; the
+/// parse above does not).
+fn xml_char(c: char) -> bool {
+    matches!(c, '\t' | '\n' | '\r' | '\u{20}'..='\u{d7ff}' | '\u{e000}'..='\u{fffd}' | '\u{10000}'..)
+}
+
+/// Issue 26, case 3: a method or cell name holding U+0001, ESC, U+FFFE or
+/// U+FFFF made a report no XML parser takes. Every field goes through one
+/// escaping function that replaces what XML does not allow.
+#[test]
+fn a_report_stays_well_formed_with_control_characters_in_its_names() {
+    let data = tempfile::tempdir().expect("temp dir");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let tool = calibrate(data.path(), dir.path(), "calibrate-tcp", "5");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&tool).expect("reads")).expect("json");
+    let hostile = "cell\u{1}\u{1b}[31m\u{fffe}\u{ffff}<b>&\"'";
+    v["calibration"]["cell"] = hostile.into();
+    v["name"] = "sensor <b>&\"'\u{ffff}".into();
+    let edited = dir.path().join("hostile.tool.json");
+    std::fs::write(&edited, serde_json::to_string_pretty(&v).expect("json")).expect("writes");
+    let html_path = dir.path().join("hostile.html");
+    // An empty history: the report then shows the tool file's own record.
+    let fresh = tempfile::tempdir().expect("temp dir");
+    let (ok, _, err) = seampilot(
+        fresh.path(),
+        &[
+            "report",
+            edited.to_str().expect("utf-8"),
+            "-o",
+            html_path.to_str().expect("utf-8"),
+        ],
+    );
+    assert!(ok, "{err}");
+    let html = std::fs::read_to_string(&html_path).expect("reads");
+    let bad: Vec<char> = html.chars().filter(|c| !xml_char(*c)).collect();
+    assert!(bad.is_empty(), "not XML characters: {bad:?}");
+    let p = parse(&html);
+    assert!(!p.elements.iter().any(|e| e == "b"), "markup injected");
+    assert!(
+        p.text.contains("cell\u{fffd}\u{fffd}[31m"),
+        "the name is shown"
+    );
+}
+
+/// Issue 26, case 1: `report` had no output policy — `-o` over its own
+/// record replaced the tool file by HTML, an existing report was replaced
+/// without `--force`, and as root `-o /dev/null` made the device node a
+/// regular file.
+#[test]
+fn report_obeys_the_output_policy() {
+    let data = tempfile::tempdir().expect("temp dir");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let tool = calibrate(data.path(), dir.path(), "calibrate-tcp", "5");
+    let before = std::fs::read(&tool).expect("reads");
+    let t = tool.to_str().expect("utf-8");
+    for extra in [&[][..], &["--force"][..]] {
+        let mut args = vec!["report", t, "-o", t];
+        args.extend_from_slice(extra);
+        let (ok, _, err) = seampilot(data.path(), &args);
+        assert!(
+            !ok && err.contains("refusing to write over the record"),
+            "{err}"
+        );
+        assert_eq!(
+            std::fs::read(&tool).expect("reads"),
+            before,
+            "the record kept"
+        );
+    }
+    let old = dir.path().join("old.html");
+    std::fs::write(&old, "kept").expect("writes");
+    let o = old.to_str().expect("utf-8");
+    let (ok, _, err) = seampilot(data.path(), &["report", t, "-o", o]);
+    assert!(!ok && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&old).expect("reads"), "kept");
+    let (ok, _, err) = seampilot(data.path(), &["report", t, "-o", o, "--force"]);
+    assert!(ok, "{err}");
+    assert!(
+        std::fs::read_to_string(&old)
+            .expect("reads")
+            .starts_with("<!DOCTYPE html>")
+    );
+    let (ok, _, err) = seampilot(data.path(), &["report", t, "-o", "/dev/null"]);
+    assert!(!ok && err.contains("not a regular file"), "{err}");
+    let kind = std::fs::metadata("/dev/null").expect("exists").file_type();
+    assert!(!kind.is_file(), "/dev/null is still a device");
+}

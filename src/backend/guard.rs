@@ -17,7 +17,7 @@ pub use crate::model::cell::SafetyLimits;
 /// The highest Cartesian speed any cell may be configured for (mm/s): far
 /// above an RX90's, below what would make every timing meaningless. The
 /// scenario bounds (`crate::sim::bounds`) take it from here.
-pub const MAX_SPEED_MM_S: f64 = 5000.0;
+pub const MAX_SPEED_MM_S: f64 = crate::files::limits::MAX_SPEED_MM_S;
 
 /// Why a controller is not enabled, in words.
 fn not_enabled_reason(estop: bool, fault: Option<&str>) -> String {

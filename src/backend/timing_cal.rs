@@ -73,12 +73,10 @@ impl TimingParams {
         if self.speeds_mm_s.len() < 2 {
             return bad("the timing calibration needs at least two speeds".into());
         }
-        if let Some(v) = self
-            .speeds_mm_s
-            .iter()
-            .find(|v| !(v.is_finite() && **v > 0.0))
-        {
-            return bad(format!("speed {v} mm/s is not a positive number"));
+        for v in &self.speeds_mm_s {
+            if let Err(m) = crate::files::limits::speed_mm_s("speed", *v) {
+                return bad(m);
+            }
         }
         if self.crossings_per_speed < 2 || self.crossings_per_speed % 2 == 1 {
             return bad(format!(

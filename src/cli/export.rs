@@ -206,6 +206,11 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<()> {
 /// (with its line), an unwritable output.
 pub fn run_import(args: &ImportArgs) -> anyhow::Result<()> {
     let shown = args.file.display().to_string();
+    // Before anything is read or written: a tool file with an empty name, or
+    // one with a newline, is one no later command loads.
+    if let Some(n) = &args.name {
+        ToolFile::check_name(n).map_err(|m| anyhow!("--name {n:?}: {m}"))?;
+    }
     let target = OutputTarget::new(&args.output, args.force).input("controller file", &args.file);
     target.check()?;
     let text = read_text_limited(&args.file, MAX_INPUT_BYTES)

@@ -37,6 +37,14 @@ pub struct FitCausticArgs {
 /// exact hyperbola.
 const DIAMETER_NOISE_PCT: f64 = 1.0;
 
+/// The largest caustic file read (bytes): 1 MiB, some 60,000 lines.
+const MAX_CAUSTIC_BYTES: u64 = 1 << 20;
+
+/// The most planes a fit takes. ISO 11146 asks for at least 10; a beam
+/// analyzer's scan has tens. The fit's memory grows with the square of the
+/// count (5,000 planes took 398 MB, 20,000 aborted after 3.2 GB: issue 26).
+pub const MAX_CAUSTIC_PLANES: usize = 1000;
+
 /// ISO 11146: at least 10 planes, at least 5 of them within one Rayleigh length.
 fn iso_notes(f: &CausticFit) -> Vec<String> {
     let mut notes = Vec::new();
@@ -117,6 +125,11 @@ fn read_planes(text: &str, shown: &str) -> anyhow::Result<(Vec<CausticPlane>, bo
             centroid_y_mm: 0.0,
             power_w: 0.0,
         };
+        if planes.len() == MAX_CAUSTIC_PLANES {
+            bail!(
+                "line {line}: more than {MAX_CAUSTIC_PLANES} planes; a caustic needs 10 to a few hundred (ISO 11146): thin the scan: {shown}"
+            );
+        }
         planes.push(CausticPlane::new(z_mm, z_mm, &m, [1.0, 1.0]));
     }
     Ok((planes, per_axis))
@@ -135,8 +148,8 @@ pub fn fit_file(args: &FitCausticArgs) -> anyhow::Result<(CausticFit, Option<Cau
             args.wavelength_nm
         );
     }
-    let text =
-        std::fs::read_to_string(&args.file).with_context(|| format!("reading failed: {shown}"))?;
+    let text = crate::files::input::read_text_limited(&args.file, MAX_CAUSTIC_BYTES)
+        .with_context(|| format!("reading failed: {shown}"))?;
     let (planes, per_axis) = read_planes(&text, &shown)?;
     let geo = ScanGeometry {
         plane: Location::identity(),

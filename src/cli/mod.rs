@@ -107,7 +107,29 @@ pub enum Command {
 /// subcommand is given (the binary passes the real GUI; tests can pass a fake).
 #[must_use]
 pub fn main_with(gui: impl FnOnce() -> anyhow::Result<()>) -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // `--help` and `--version` are output like any other: it must
+        // arrive, or exit 1 (clap's own `exit` ignores a failed write).
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            let text = e.render().to_string();
+            let mut out = std::io::stdout();
+            let written = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+            return match written {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(w) => {
+                    let _ = writeln!(std::io::stderr(), "seampilot: {}", describe_stdout(&w));
+                    ExitCode::from(exit::ERROR)
+                }
+            };
+        }
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         None => gui(),
         Some(cmd) => run(cmd),

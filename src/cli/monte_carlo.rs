@@ -66,6 +66,9 @@ pub struct McArgs {
 
 /// Run `seampilot monte-carlo`.
 pub fn run(args: &McArgs) -> anyhow::Result<()> {
+    // 10⁹ runs allocated their results up front and aborted.
+    crate::files::limits::count("--runs", args.runs, crate::files::limits::MAX_RUNS)
+        .map_err(anyhow::Error::msg)?;
     match args.procedure {
         McProcedure::Tcp => super::calibrate::monte_carlo_tcp(args),
         McProcedure::Focus => super::calibrate::monte_carlo_focus(args),

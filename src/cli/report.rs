@@ -11,7 +11,7 @@ use clap::Args;
 
 use crate::files::declared_schema;
 use crate::files::history::{History, HistoryEntry, data_folder, history_folder};
-use crate::files::output::write_atomic;
+use crate::files::output::OutputTarget;
 use crate::files::report::report_html;
 use crate::files::tool::ToolFile;
 
@@ -20,9 +20,13 @@ use crate::files::tool::ToolFile;
 pub struct ReportArgs {
     /// A calibrated tool file (`*.tool.json`) or a history entry.
     pub record: PathBuf,
-    /// The HTML file to write.
+    /// The HTML file to write (never the record itself; an existing file
+    /// only with `--force`).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The entry of a record file, and the history of its tool on its cell.
@@ -31,8 +35,8 @@ pub struct ReportArgs {
 /// An unreadable file, a tool file without a calibration record or kind.
 pub fn load(record: &std::path::Path) -> anyhow::Result<(HistoryEntry, Vec<HistoryEntry>)> {
     let shown = record.display().to_string();
-    let text =
-        std::fs::read_to_string(record).with_context(|| format!("reading failed: {shown}"))?;
+    let text = crate::files::input::read_text_limited(record, crate::files::input::MAX_INPUT_BYTES)
+        .with_context(|| format!("reading failed: {shown}"))?;
     let history = data_folder()
         .map(|d| History::load(&history_folder(&d)))
         .unwrap_or_default();
@@ -76,10 +80,14 @@ pub fn load(record: &std::path::Path) -> anyhow::Result<(HistoryEntry, Vec<Histo
 /// # Errors
 /// As [`load`], and an unwritable output.
 pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
+    // The output policy every command shares, before any work: not over
+    // the record, not a device node, an existing file only with --force.
+    let target = OutputTarget::new(&args.output, args.force).input("record", &args.record);
+    target.check()?;
     let (entry, history) = load(&args.record)?;
     let refs: Vec<&HistoryEntry> = history.iter().collect();
     let html = report_html(&entry, &refs);
-    write_atomic(&args.output, html.as_bytes())?;
+    target.write(html.as_bytes())?;
     outln!(
         "report of the {} calibration of {} written: {}",
         entry.calibration.method,

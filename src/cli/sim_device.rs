@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use clap::Args;
 
+use crate::files::limits;
 use crate::sim::device::{DeviceConfig, Faults, spawn_pty};
 use crate::sim::{SimCell, TimeMode};
 
@@ -69,6 +70,10 @@ pub struct SimDeviceArgs {
 
 /// Run `seampilot sim-device`.
 pub fn run(args: &SimDeviceArgs) -> anyhow::Result<()> {
+    // A watchdog of 1e308 ms (or inf) panicked, and one of hours never
+    // trips: a PC that falls silent during a 3 s move must stop it.
+    limits::within("--watchdog-ms", args.watchdog_ms, 10.0, 10_000.0, "ms")
+        .map_err(anyhow::Error::msg)?;
     let mut scenario = super::common::load_scenario(&args.scenario)?;
     if let Some(s) = args.seed {
         scenario.seed = s;
@@ -84,8 +89,12 @@ pub fn run(args: &SimDeviceArgs) -> anyhow::Result<()> {
     }
     let faults = Faults::parse(&args.faults, scenario.seed)?;
     let time = match args.speed {
-        Some(speed) if speed > 0.0 && speed.is_finite() => TimeMode::Real { speed },
-        Some(speed) => anyhow::bail!("--speed {speed}: must be a positive number"),
+        // Real time 1e-300 times the wall clock never gets anywhere, and
+        // its durations overflowed (a panic).
+        Some(speed) => TimeMode::Real {
+            speed: limits::within("--speed", speed, 0.01, 1000.0, "times real time")
+                .map_err(anyhow::Error::msg)?,
+        },
         None => TimeMode::Virtual,
     };
     let sim = SimCell::new(scenario, time);

@@ -134,15 +134,33 @@ pub fn archive(folder: &Path, entry: &HistoryEntry) -> Result<PathBuf, FileError
         }
     })
     .collect();
-    let mut path = folder.join(format!("{stem}.json"));
-    let mut n = 2;
-    while path.exists() {
-        path = folder.join(format!("{stem}-{n}.json"));
-        n += 1;
+    let text = super::json_text(folder, entry)?;
+    // Append-only and collision-free: a name is taken only by creating it
+    // (issue 26: eight calibrations saved in the same second overwrote each
+    // other's entries — 30 of 40 were left). Another process taking the
+    // same name first makes this one try the next.
+    for n in 1..=MAX_SAME_SECOND {
+        let path = if n == 1 {
+            folder.join(format!("{stem}.json"))
+        } else {
+            folder.join(format!("{stem}-{n}.json"))
+        };
+        // `exists` only skips names surely taken; creating decides.
+        if !path.exists() && super::output::write_new(&path, text.as_bytes())? {
+            return Ok(path);
+        }
     }
-    super::write_json(&path, entry)?;
-    Ok(path)
+    Err(FileError::Io {
+        action: "writing",
+        path: folder.join(format!("{stem}.json")).display().to_string(),
+        source: std::io::Error::other(format!(
+            "{MAX_SAME_SECOND} entries of this tool in one second already"
+        )),
+    })
 }
+
+/// The most entries of one tool archived within one second.
+const MAX_SAME_SECOND: usize = 10_000;
 
 /// The archived calibrations, oldest first, and the files that could not be
 /// read (each message names its file).
@@ -167,7 +185,7 @@ impl History {
                 continue;
             }
             let shown = f.display().to_string();
-            match std::fs::read_to_string(&f)
+            match super::input::read_text_limited(&f, super::input::MAX_INPUT_BYTES)
                 .map_err(|e| format!("reading failed: {e}: {shown}"))
                 .and_then(|t| HistoryEntry::parse(&t, &shown).map_err(|e| e.to_string()))
             {

@@ -5,6 +5,7 @@ pub mod export;
 pub mod history;
 pub mod import;
 pub mod input;
+pub mod limits;
 pub mod output;
 pub mod path;
 pub mod report;
@@ -420,13 +421,21 @@ pub(crate) fn write_json<T: serde::Serialize>(
     path: &std::path::Path,
     value: &T,
 ) -> Result<(), FileError> {
+    output::write_atomic(path, json_text(path, value)?.as_bytes())
+}
+
+/// `value` as pretty JSON with a final newline; `path` names it in errors.
+pub(crate) fn json_text<T: serde::Serialize>(
+    path: &std::path::Path,
+    value: &T,
+) -> Result<String, FileError> {
     let mut text = serde_json::to_string_pretty(value).map_err(|e| FileError::Io {
         action: "writing",
         path: path.display().to_string(),
         source: std::io::Error::other(e),
     })?;
     text.push('\n');
-    output::write_atomic(path, text.as_bytes())
+    Ok(text)
 }
 
 /// Check an RFC 3339 date-time (`2026-12-13T14:05:09Z`, fractions of a second

@@ -214,6 +214,39 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     Ok(())
 }
 
+/// Write `bytes` to a new file at `path`, atomically, never replacing one:
+/// the temporary is hard-linked to `path`, which fails if `path` exists —
+/// also when another process created it a microsecond ago. `Ok(false)`:
+/// `path` exists, nothing was written (try another name).
+///
+/// # Errors
+/// [`FileError::Io`] naming `path`; the temporary file is removed.
+pub fn write_new(path: &Path, bytes: &[u8]) -> Result<bool, FileError> {
+    let shown = path.display().to_string();
+    let io = |source| FileError::Io {
+        action: "writing",
+        path: shown.clone(),
+        source,
+    };
+    let tmp = temp_path_for(path);
+    let result = (|| {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        match std::fs::hard_link(&tmp, path) {
+            Ok(()) => Ok(true),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+            Err(e) => Err(e),
+        }
+    })();
+    let _ = std::fs::remove_file(&tmp);
+    result.map_err(io)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

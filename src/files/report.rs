@@ -18,12 +18,31 @@ const PLOT_W: f64 = 330.0;
 const PLOT_H: f64 = 190.0;
 const COLORS: [&str; 4] = ["#1f5fa8", "#c0392b", "#27864a", "#8e44ad"];
 
-/// Text safe inside XML.
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+/// Text safe inside XML: the markup escaped, and every code point XML 1.0
+/// does not allow (controls other than tab, line feed and carriage return;
+/// U+FFFE, U+FFFF; lone surrogates cannot occur in a `str`) replaced by
+/// U+FFFD, so that no field a user typed makes the report ill-formed
+/// (issue 26: U+0001, ESC, U+FFFF in a cell or method name).
+#[must_use]
+pub fn esc(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c if xml_char(c) => out.push(c),
+            _ => out.push('\u{fffd}'),
+        }
+    }
+    out
+}
+
+/// XML 1.0's `Char` production.
+fn xml_char(c: char) -> bool {
+    matches!(c, '\t' | '\n' | '\r' | '\u{20}'..='\u{d7ff}' | '\u{e000}'..='\u{fffd}' | '\u{10000}'..)
 }
 
 /// One data series of a plot.

@@ -160,11 +160,13 @@ impl ToolFile {
     /// RFC 3339; the error names the file and the field.
     pub fn load(path: &std::path::Path) -> Result<Self, super::FileError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| super::FileError::Io {
-            action: "reading",
-            path: shown.clone(),
-            source,
-        })?;
+        let text = super::input::read_text_limited(path, super::input::MAX_INPUT_BYTES).map_err(
+            |source| super::FileError::Io {
+                action: "reading",
+                path: shown.clone(),
+                source,
+            },
+        )?;
         Self::parse(&text, &shown)
     }
 
@@ -192,11 +194,52 @@ impl ToolFile {
         super::write_json(path, self)
     }
 
-    fn check(&self) -> Result<(), (String, String)> {
-        if self.name.trim().is_empty() || self.name.chars().any(char::is_control) {
-            return Err(("name".into(), "must be a non-empty name on one line".into()));
+    /// Whether `name` can name a tool: not empty, on one line, no control
+    /// characters (a name every later command can load).
+    ///
+    /// # Errors
+    /// What is wrong with it.
+    pub fn check_name(name: &str) -> Result<(), String> {
+        if name.trim().is_empty() || name.chars().any(char::is_control) {
+            return Err("must be a non-empty name on one line".into());
         }
+        Ok(())
+    }
+
+    fn check(&self) -> Result<(), (String, String)> {
+        Self::check_name(&self.name).map_err(|m| ("name".to_owned(), m))?;
         super::check_finite(&self.trans, "trans")?;
+        // The importers' bounds, so that what one command writes every
+        // other reads: no tool reaches 5 m from the flange, and every
+        // controller writes its angles within one turn (issue 26: 1e308
+        // was taken from JSON, and a 5,001 mm tool exported to files that
+        // no importer took back).
+        if let Some(v) = self.trans[..3]
+            .iter()
+            .find(|v| v.abs() > super::import::MAX_TOOL_OFFSET_MM)
+        {
+            return Err((
+                "trans".into(),
+                format!(
+                    "{} mm is beyond {} mm: no tool reaches that far",
+                    super::limits::short(*v),
+                    super::import::MAX_TOOL_OFFSET_MM
+                ),
+            ));
+        }
+        if let Some(v) = self.trans[3..]
+            .iter()
+            .find(|v| v.abs() > super::import::MAX_ANGLE_DEG)
+        {
+            return Err((
+                "trans".into(),
+                format!(
+                    "{}° is beyond ±{}°",
+                    super::limits::short(*v),
+                    super::import::MAX_ANGLE_DEG
+                ),
+            ));
+        }
         if let Some(c) = &self.calibration {
             if c.method.trim().is_empty() {
                 return Err(("calibration.method".into(), "must not be empty".into()));

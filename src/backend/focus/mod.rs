@@ -41,6 +41,7 @@ use crate::backend::tcp::components::compose;
 use crate::backend::tcp::iteration::{IterationRecord, StopRule};
 use crate::backend::tcp::measure::{Motion, pose_label};
 use crate::backend::tcp::planner::reachable;
+use crate::files::limits;
 use crate::geometry::Location;
 
 crate::model::named::named_enum! {
@@ -117,6 +118,9 @@ impl Default for FocusParams {
     }
 }
 
+/// The most laser emission one focus calibration may ask for (s).
+pub const MAX_LASER_ON_S: f64 = 600.0;
+
 impl FocusParams {
     fn validate(&self) -> Result<(), ProcedureError> {
         let bad = |m: String| Err(ProcedureError::Invalid(m));
@@ -150,8 +154,68 @@ impl FocusParams {
                     .into(),
             );
         }
-        if !(self.wavelength_nm > 0.0) {
-            return bad(format!("wavelength_nm = {}", self.wavelength_nm));
+        // Every number in its range (issue 26: 1e300 was taken, and a huge
+        // range_rayleigh panicked). The total emission time above all has a
+        // hard ceiling: ten minutes of laser on an analyzer.
+        for (name, v, lo, hi, unit) in [
+            ("power_w", self.power_w, 0.001, 100_000.0, "W"),
+            ("pulse_s", self.pulse_s, 0.001, 10.0, "s"),
+            (
+                "max_laser_on_s",
+                self.max_laser_on_s,
+                0.001,
+                MAX_LASER_ON_S,
+                "s",
+            ),
+            (
+                "scan.range_rayleigh",
+                self.scan.range_rayleigh,
+                1.5,
+                10.0,
+                "zR",
+            ),
+            (
+                "scan.coarse_range_mm",
+                self.scan.coarse_range_mm,
+                0.01,
+                200.0,
+                "mm",
+            ),
+            ("eps_stop_um", self.eps_stop_um, 0.0, 10_000.0, "µm"),
+            (
+                "noise_floor_sigmas",
+                self.noise_floor_sigmas,
+                0.0,
+                100.0,
+                "",
+            ),
+            ("robot_um", self.robot_um, 0.0, 10_000.0, "µm"),
+            ("diameter_pct", self.diameter_pct, 0.0, 100.0, "%"),
+            ("centroid_um", self.centroid_um, 0.0, 10_000.0, "µm"),
+            ("wavelength_nm", self.wavelength_nm, 100.0, 20_000.0, "nm"),
+        ] {
+            limits::within(name, v, lo, hi, unit).map_err(ProcedureError::Invalid)?;
+        }
+        limits::speed_mm_s("speed_mm_s", self.speed_mm_s).map_err(ProcedureError::Invalid)?;
+        if self.turns_deg.len() > 16 {
+            return bad(format!(
+                "turns_deg: {} turns, at most 16",
+                self.turns_deg.len()
+            ));
+        }
+        for (i, t) in self.turns_deg.iter().enumerate() {
+            limits::within(&format!("turns_deg[{i}]"), *t, -360.0, 360.0, "°")
+                .map_err(ProcedureError::Invalid)?;
+        }
+        for (name, n, max) in [
+            (
+                "scan.coarse_extensions",
+                self.scan.coarse_extensions.max(1),
+                100,
+            ),
+            ("scan.max_rescans", self.scan.max_rescans.max(1), 100),
+        ] {
+            limits::count(name, n, max).map_err(ProcedureError::Invalid)?;
         }
         Ok(())
     }

@@ -47,6 +47,7 @@ use crate::backend::procedure::{
     ConfirmKind, ConfirmRequest, During, ProcedureContext, ProcedureError, ProcedureEvent,
     run_safely,
 };
+use crate::files::limits;
 use crate::geometry::Location;
 
 crate::model::named::named_enum! {
@@ -216,6 +217,58 @@ impl TcpParams {
             if n > 200 {
                 return bad(format!("{name} = {n}: expected 1 … 200"));
             }
+        }
+        // Every other number in its range (issue 26: 1e300 was taken).
+        let c = &self.center;
+        for (name, v, lo, hi, unit) in [
+            ("eps_stop_um", self.eps_stop_um, 0.0, 10_000.0, "µm"),
+            (
+                "noise_floor_sigmas",
+                self.noise_floor_sigmas,
+                0.0,
+                100.0,
+                "",
+            ),
+            ("robot_um", self.robot_um, 0.0, 10_000.0, "µm"),
+            ("sensor_um", self.sensor_um, 0.0, 10_000.0, "µm"),
+            ("search_tol_mm", self.search_tol_mm, 0.001, 10.0, "mm"),
+            ("plan.max_tilt_deg", self.plan.max_tilt_deg, 1.0, 60.0, "°"),
+            (
+                "plan.max_joint_change_deg",
+                self.plan.max_joint_change_deg,
+                1.0,
+                360.0,
+                "°",
+            ),
+            ("plan.min_crossing", self.plan.min_crossing, 0.0, 1.0, ""),
+            ("reject_chi2", self.reject_chi2, 1.0, 1000.0, ""),
+            ("center.tol_mm", c.tol_mm, 0.001, 5.0, "mm"),
+            ("center.tol_rho_deg", c.tol_rho_deg, 0.01, 10.0, "°"),
+            (
+                "verify_band_um",
+                self.verify_band_um.unwrap_or(100.0),
+                1.0,
+                10_000.0,
+                "µm",
+            ),
+        ] {
+            limits::within(name, v, lo, hi, unit).map_err(ProcedureError::Invalid)?;
+        }
+        limits::speed_mm_s("speed_mm_s", self.speed_mm_s).map_err(ProcedureError::Invalid)?;
+        limits::speed_mm_s("center.speed_mm_s", c.speed_mm_s).map_err(ProcedureError::Invalid)?;
+        for (name, n, max) in [
+            ("search_max_steps", self.search_max_steps, 100),
+            ("plan.levels", self.plan.levels, 101),
+            ("plan.poses", self.plan.poses, 1000),
+            ("plan.stations_mm", self.plan.stations_mm.len().max(1), 100),
+            ("verify_steps", self.verify_steps.max(1), 1000),
+            ("center.samples", c.samples, 200),
+            ("center.max_steps", c.max_steps.max(1), 100),
+        ] {
+            limits::count(name, n, max).map_err(ProcedureError::Invalid)?;
+        }
+        if let Some(x) = self.plan.stations_mm.iter().find(|x| !(x.abs() <= 500.0)) {
+            return bad(format!("plan.stations_mm: {x} mm: expected −500 … 500"));
         }
         Ok(())
     }

@@ -282,8 +282,8 @@ impl TeachParams {
         if !(self.step_mm > 0.0 && self.step_mm <= 50.0) {
             return bad(format!("step Δ = {} mm: expected 0 < Δ ≤ 50", self.step_mm));
         }
-        if !(self.speed_mm_s > 0.0) {
-            return bad(format!("speed {} mm/s must be positive", self.speed_mm_s));
+        if let Err(m) = crate::files::limits::speed_mm_s("speed_mm_s", self.speed_mm_s) {
+            return bad(m);
         }
         if !(self.max_length_mm > 0.0) {
             return bad(format!(
@@ -327,8 +327,17 @@ impl TeachParams {
                     o.end_step_mm
                 ));
             }
-            if !(o.spacing_mm >= 0.0) {
-                return bad("spacing_mm must be zero or positive".to_owned());
+            // 0: the step Δ. A tiny spacing allocated a path of 10¹¹ points.
+            if o.spacing_mm != 0.0
+                && let Err(m) = crate::files::limits::within(
+                    "spacing_mm",
+                    o.spacing_mm,
+                    crate::files::limits::MIN_SPACING_MM,
+                    crate::files::limits::MAX_SPACING_MM,
+                    "mm (or 0: the step)",
+                )
+            {
+                return bad(m);
             }
         }
         Ok(())

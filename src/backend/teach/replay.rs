@@ -305,9 +305,8 @@ pub fn replay(
     if p.locations.is_empty() {
         return Err(ProcedureError::Invalid("the path has no locations".into()));
     }
-    if !(p.speed_mm_s > 0.0) {
-        return Err(ProcedureError::Invalid("the speed must be positive".into()));
-    }
+    crate::files::limits::speed_mm_s("speed_mm_s", p.speed_mm_s)
+        .map_err(ProcedureError::Invalid)?;
     // As teaching's bound: more readings per stop only takes longer.
     if p.samples == 0 || p.samples > 200 {
         return Err(ProcedureError::Invalid(format!(

@@ -19,6 +19,8 @@ pub(super) struct Case {
     pub(super) files: Vec<(&'static str, String)>,
     pub(super) args: Vec<String>,
     pub(super) keep: Vec<&'static str>,
+    /// Names made as FIFOs (nobody writes to them) before the run.
+    pub(super) fifos: Vec<&'static str>,
     pub(super) stdout: Stdout,
     /// The exit code that counts as `ok` (0, or a replay verdict's code);
     /// `None`: the input must be refused with a clear error.
@@ -26,12 +28,13 @@ pub(super) struct Case {
     pub(super) limit: Duration,
 }
 
-fn case(name: &'static str, files: &[(&'static str, String)], args: &[&str]) -> Case {
+pub(super) fn case(name: &'static str, files: &[(&'static str, String)], args: &[&str]) -> Case {
     Case {
         name,
         files: files.to_vec(),
         args: args.iter().map(|a| (*a).to_owned()).collect(),
         keep: files.iter().map(|f| f.0).collect(),
+        fifos: Vec::new(),
         stdout: Stdout::Piped,
         ok_code: None,
         limit: Duration::from_secs(30),
@@ -47,17 +50,17 @@ const TOOL: &str = r#"{
 }
 "#;
 
-const LINE: &str =
+pub(super) const LINE: &str =
     "[[workpiece]]\nkind = \"line\"\nframe = [600.0, 0.0, -600.0, 0.0, 0.0, 0.0]\nlength = 100.0\n";
 
 /// A small cell of the campaign's own.
-fn scenario(extra: &str, workpieces: &str) -> String {
+pub(super) fn scenario(extra: &str, workpieces: &str) -> String {
     format!(
         "seed = 1\n[sensor_tool]\nassumed = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0]\ntrue = [0.0, 0.0, 250.0, 0.0, 0.0, 0.0]\n{extra}\n{workpieces}"
     )
 }
 
-fn sense_case(name: &'static str, text: String) -> Case {
+pub(super) fn sense_case(name: &'static str, text: String) -> Case {
     case(
         name,
         &[("s.toml", text)],
@@ -356,5 +359,6 @@ pub(super) fn cases() -> Vec<Case> {
         c.ok_code = Some(i32::from(code));
         v.push(c);
     }
+    v.extend(super::round2::cases());
     v
 }

@@ -7,9 +7,11 @@
 //! `unclear error`. The table goes into `docs/reliability.md`.
 //!
 //! This module holds the arguments, the outcomes and the campaign's loop;
-//! `cases` is the catalogue of cases and `run` runs one and judges it.
+//! `cases` is the catalogue of cases (`round2` the second probe's, issue 26)
+//! and `run` runs one and judges it.
 
 mod cases;
+mod round2;
 mod run;
 
 use std::path::PathBuf;

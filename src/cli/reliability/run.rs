@@ -42,6 +42,13 @@ pub(super) fn run_case(exe: &Path, dir: &Path, c: &Case) -> anyhow::Result<CaseR
         std::fs::write(dir.join(name), text)
             .with_context(|| format!("cannot write a case file: {name}"))?;
     }
+    for name in &c.fifos {
+        let made = Command::new("mkfifo")
+            .arg(dir.join(name))
+            .status()
+            .with_context(|| format!("cannot make the FIFO {name} (mkfifo)"))?;
+        anyhow::ensure!(made.success(), "mkfifo failed for {name}");
+    }
     let stdout = match c.stdout {
         Stdout::Piped => Stdio::null(),
         Stdout::ClosedPipe => {

@@ -146,9 +146,14 @@ pub(super) fn bracketed(
 /// The identifier (letters, digits, `_ . $ [ ]`) that ends `before`, if any.
 pub(super) fn trailing_name(before: &str) -> &str {
     let t = before.trim_end();
+    // The end of the last character that is not part of a name: a BOM, a
+    // zero-width space or `é` are several bytes long (a byte index past
+    // its first byte would cut the character and panic).
     let start = t
-        .rfind(|c: char| !(c.is_ascii_alphanumeric() || "_.$[],".contains(c)))
-        .map_or(0, |i| i + 1);
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !(c.is_ascii_alphanumeric() || "_.$[],".contains(c)))
+        .map_or(0, |(i, c)| i + c.len_utf8());
     &t[start..]
 }
 

@@ -30,9 +30,17 @@ pub struct NoiseOverride {
     pub analyzer_centroid_um: Option<f64>,
 }
 
+/// The largest value of each noise number, in the order of
+/// [`NoiseOverride::entries`]: ten times the worst a cell has (a 10 mm robot
+/// error, 10°, a 30° ρs noise, the diameter's whole size). Past these the
+/// simulation measures nothing, and 1e308 overflowed its draws.
+pub(super) const NOISE_MAX: [f64; 8] = [
+    10_000.0, 10.0, 10_000.0, 30.0, 10_000.0, 10.0, 100.0, 10_000.0,
+];
+
 impl NoiseOverride {
     /// Each number with its key in a scenario file (`noise.robot_um`), in the
-    /// order of [`Noise::slots_mut`].
+    /// order of [`Noise::slots_mut`] (and of [`NOISE_MAX`]).
     pub(super) fn entries(&self) -> [(&'static str, Option<f64>); 8] {
         [
             ("noise.robot_um", self.robot_um),
@@ -97,15 +105,15 @@ impl Scenario {
     /// # Errors
     /// A negative or non-finite number, named by its key (`noise.robot_um`).
     pub fn with_noise(mut self, over: NoiseOverride) -> Result<Self, ScenarioError> {
-        for (key, v) in over.entries() {
+        for ((key, v), max) in over.entries().into_iter().zip(NOISE_MAX) {
             if let Some(v) = v
-                && !(v >= 0.0 && v.is_finite())
+                && !(v >= 0.0 && v <= max)
             {
                 return Err(ScenarioError::Invalid {
                     path: self.source.clone(),
                     line: None,
                     key: Some(key.to_owned()),
-                    message: format!("expected zero or a positive number, got {v}"),
+                    message: format!("expected zero or a positive number up to {max}, got {v}"),
                 });
             }
         }

@@ -19,6 +19,10 @@ use crate::files::input::{MAX_INPUT_BYTES, check_input_file};
 use crate::geometry::{Location, RobotModel, expr};
 use crate::sim::bounds;
 
+/// The farthest a frame's origin may lie from the world origin (mm): ten
+/// metres, several times any robot's reach.
+const MAX_FRAME_MM: f64 = 10_000.0;
+
 impl Ctx<'_> {
     /// A number (already checked) no larger than the cell allows.
     pub(super) fn at_most(&self, v: f64, key: &str, max: f64) -> Result<f64, ScenarioError> {
@@ -28,6 +32,21 @@ impl Ctx<'_> {
                 key,
                 format!(
                     "{} is larger than a welding cell allows (at most {max})",
+                    short_number(v)
+                ),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A number (already checked) no smaller than a cell can run.
+    pub(super) fn at_least(&self, v: f64, key: &str, min: f64) -> Result<f64, ScenarioError> {
+        if v < min {
+            return Err(self.err(
+                None,
+                key,
+                format!(
+                    "{} is smaller than a welding cell runs (at least {min})",
                     short_number(v)
                 ),
             ));
@@ -77,6 +96,26 @@ impl Ctx<'_> {
                 }
                 if v.iter().any(|x| !x.is_finite()) {
                     return Err(self.err(span, key, "expected finite numbers"));
+                }
+                // A frame at 1e308 mm, or turned by 1e308°, is no cell's
+                // (a workpiece within this but beyond the reach is told so
+                // by the placement check, with its distance).
+                if let Some(x) = v[..3].iter().find(|x| x.abs() > MAX_FRAME_MM) {
+                    return Err(self.err(
+                        span,
+                        key,
+                        format!(
+                            "a position of {} mm is farther than a welding cell reaches (at most {MAX_FRAME_MM} mm)",
+                            short_number(*x),
+                        ),
+                    ));
+                }
+                if let Some(a) = v[3..].iter().find(|a| a.abs() > 360.0) {
+                    return Err(self.err(
+                        span,
+                        key,
+                        format!("an angle of {}° is outside ±360°", short_number(*a)),
+                    ));
                 }
                 Ok(Location::from_array([v[0], v[1], v[2], v[3], v[4], v[5]]))
             }
@@ -159,9 +198,9 @@ impl Ctx<'_> {
             analyzer_diameter_pct: n.analyzer_diameter_pct,
             analyzer_centroid_um: n.analyzer_centroid_um,
         };
-        for (key, v) in over.entries() {
+        for ((key, v), max) in over.entries().into_iter().zip(super::overrides::NOISE_MAX) {
             if let Some(v) = v {
-                self.non_negative(v, None, key)?;
+                self.at_most(self.non_negative(v, None, key)?, key, max)?;
             }
         }
         let noise = Noise::preset(n.preset).overridden(&over);
@@ -191,19 +230,27 @@ impl Ctx<'_> {
         let robot = RobotSetup {
             model,
             start_joints: r.start_joints,
-            accel_mm_s2: self.bounded(r.accel_mm_s2, None, "robot.accel_mm_s2", 1e6)?,
-            rot_speed_deg_s: self.bounded(r.rot_speed_deg_s, None, "robot.rot_speed_deg_s", 1e5)?,
-            rot_accel_deg_s2: self.bounded(
-                r.rot_accel_deg_s2,
-                None,
-                "robot.rot_accel_deg_s2",
-                1e7,
+            // Lower bounds too: an acceleration or a speed near zero made a
+            // calibration take 854,866 s of robot time (issue 26).
+            accel_mm_s2: self.at_least(
+                self.bounded(r.accel_mm_s2, None, "robot.accel_mm_s2", 1e6)?,
+                "robot.accel_mm_s2",
+                10.0,
             )?,
-            joint_accel_deg_s2: self.bounded(
-                r.joint_accel_deg_s2,
-                None,
+            rot_speed_deg_s: self.at_least(
+                self.bounded(r.rot_speed_deg_s, None, "robot.rot_speed_deg_s", 1e5)?,
+                "robot.rot_speed_deg_s",
+                1.0,
+            )?,
+            rot_accel_deg_s2: self.at_least(
+                self.bounded(r.rot_accel_deg_s2, None, "robot.rot_accel_deg_s2", 1e7)?,
+                "robot.rot_accel_deg_s2",
+                1.0,
+            )?,
+            joint_accel_deg_s2: self.at_least(
+                self.bounded(r.joint_accel_deg_s2, None, "robot.joint_accel_deg_s2", 1e7)?,
                 "robot.joint_accel_deg_s2",
-                1e7,
+                1.0,
             )?,
             settle_s: self.at_most(
                 self.non_negative(r.settle_s, None, "robot.settle_s")?,
@@ -223,7 +270,11 @@ impl Ctx<'_> {
         let sensor = SensorSetup {
             info: SensorInfo {
                 alpha_deg: s.alpha_deg,
-                rate_hz: self.bounded(s.rate_hz, None, "sensor.rate_hz", 10_000.0)?,
+                rate_hz: self.at_least(
+                    self.bounded(s.rate_hz, None, "sensor.rate_hz", 10_000.0)?,
+                    "sensor.rate_hz",
+                    1.0,
+                )?,
                 fov_y_mm: self.bounded(s.fov_y_mm, None, "sensor.fov_y_mm", 1000.0)?,
                 fov_z_mm: self.bounded(s.fov_z_mm, None, "sensor.fov_z_mm", 1000.0)?,
             },
@@ -263,10 +314,15 @@ impl Ctx<'_> {
                 "laser.focus_diameter_um",
                 100_000.0,
             )?,
-            m2: if l.m2 >= 1.0 {
+            // M² = inf made the focus calibration fail with a Debug dump.
+            m2: if l.m2 >= 1.0 && l.m2 <= 100.0 {
                 l.m2
             } else {
-                return Err(self.err(None, "laser.m2", format!("M² is at least 1, got {}", l.m2)));
+                return Err(self.err(
+                    None,
+                    "laser.m2",
+                    format!("M² is 1 … 100 for a welding laser, got {}", l.m2),
+                ));
             },
             max_pulse_s: self.bounded(l.max_pulse_s, None, "laser.max_pulse_s", 600.0)?,
             standoff_mm: self.at_most(
