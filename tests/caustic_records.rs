@@ -158,3 +158,57 @@ fn a_focus_calibration_records_every_caustic() {
         );
     }
 }
+
+/// Issue 26, case 12: what `fit-caustic` took without a word. A waist
+/// outside the scan is said; an M² no beam has is refused; a file with both
+/// kinds of diameter columns is refused; quoted numbers are read as the
+/// quoted header is.
+#[test]
+fn fit_caustic_says_what_iso_11146_asks_and_refuses_what_no_beam_does() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let write = |name: &str, text: &str| {
+        let f = dir.path().join(name);
+        std::fs::write(&f, text).expect("writes");
+        f
+    };
+    // The waist 20 mm beyond a 0…30 mm scan (d0 300 µm, zR 10 mm).
+    let mut outside = String::from("z_mm,d_um\n");
+    for i in 0..16 {
+        let z = 2.0 * f64::from(i);
+        let _ = writeln!(outside, "{z},{}", hyperbola(300.0, 10.0, 50.0, z));
+    }
+    let f = write("outside.csv", &outside);
+    let (ok, out, err) = seampilot(&["fit-caustic", f.to_str().expect("utf-8"), "--json"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).expect("JSON");
+    assert!((num(&v["fit"]["z0_mm"]) - 50.0).abs() < 1e-6, "{v}");
+    let notes = v["iso11146_notes"].to_string();
+    assert!(
+        notes.contains("outside the scanned range 0.000 … 30.000 mm"),
+        "{notes}"
+    );
+    // The round beam's diameters written in mm: M² ≈ 0.
+    let mut mm = String::from("z_mm,d_um\n");
+    for i in 0..17 {
+        let z = 5.0 + 15.0 * f64::from(i) / 16.0;
+        let _ = writeln!(mm, "{z},{}", hyperbola(300.0, 2.5, 12.5, z) * 1e-3);
+    }
+    let f = write("mm.csv", &mm);
+    let (ok, _, err) = seampilot(&["fit-caustic", f.to_str().expect("utf-8")]);
+    assert!(!ok && err.contains("no beam has M² below 1"), "{err}");
+    // d_um beside dx_um and dy_um: which one is meant?
+    let f = write("both.csv", "z_mm,d_um,dx_um,dy_um\n1,300,300,300\n");
+    let (ok, _, err) = seampilot(&["fit-caustic", f.to_str().expect("utf-8")]);
+    assert!(!ok && err.contains("not both"), "{err}");
+    // Quoted numbers, as a spreadsheet writes them.
+    let mut quoted = String::from("\"z_mm\",\"d_um\"\n");
+    for i in 0..17 {
+        let z = 12.5 - 7.5 + 15.0 * f64::from(i) / 16.0;
+        let _ = writeln!(quoted, "\"{z}\",\"{}\"", hyperbola(300.0, 2.5, 12.5, z));
+    }
+    let f = write("quoted.csv", &quoted);
+    let (ok, out, err) = seampilot(&["fit-caustic", f.to_str().expect("utf-8"), "--json"]);
+    assert!(ok, "{err}");
+    let v: Value = serde_json::from_str(&out).expect("JSON");
+    assert!((num(&v["fit"]["d0_um"]) - 300.0).abs() < 1e-6, "{v}");
+}

@@ -252,3 +252,22 @@ fn a_killed_teach_is_recovered_without_losing_a_location() {
         );
     }
 }
+
+/// Issue 26: a teach on a full disk left a journal of 0 bytes, which then
+/// blocked every later teach ("a journal already exists") while `recover`
+/// said only "the journal is empty". A 0-byte journal holds nothing: the
+/// next teach replaces it, and `recover` says how to go on.
+#[test]
+fn an_empty_journal_left_by_a_full_disk_is_replaced_by_the_next_teach() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = journalled(&dir, "full.journal.jsonl");
+    let path = p.journal.clone().expect("set");
+    std::fs::write(&path, "").expect("an empty journal");
+    let e = journal::recover(&path).expect_err("nothing to recover");
+    assert!(e.to_string().contains("a new teach replaces it"), "{e}");
+    let mut rig = rig(shipped("sine", NoisePreset::None, 4));
+    let (r, _) = rig.teach(&p);
+    assert_eq!(r.ended, TeachEnd::LengthLimit);
+    let rec = journal::recover(&path).expect("the new teach's journal");
+    assert_eq!(rec.points.len(), r.raw.len());
+}

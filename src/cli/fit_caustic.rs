@@ -37,6 +37,10 @@ pub struct FitCausticArgs {
 /// exact hyperbola.
 const DIAMETER_NOISE_PCT: f64 = 1.0;
 
+/// Below this M² a fit is refused: a measurement of a near-perfect beam
+/// scatters around 1 by a few per cent, never by half.
+const MIN_M2: f64 = 0.5;
+
 /// The largest caustic file read (bytes): 1 MiB, some 60,000 lines.
 const MAX_CAUSTIC_BYTES: u64 = 1 << 20;
 
@@ -46,8 +50,36 @@ const MAX_CAUSTIC_BYTES: u64 = 1 << 20;
 pub const MAX_CAUSTIC_PLANES: usize = 1000;
 
 /// ISO 11146: at least 10 planes, at least 5 of them within one Rayleigh length.
-fn iso_notes(f: &CausticFit) -> Vec<String> {
+fn iso_notes(f: &CausticFit, zs_mm: &[f64]) -> Vec<String> {
     let mut notes = Vec::new();
+    // ISO 11146: the planes lie on both sides of the waist, half of them
+    // within one Rayleigh length and half beyond two.
+    let (lo, hi) = zs_mm
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+            (a.min(*z), b.max(*z))
+        });
+    if f.z0_mm < lo || f.z0_mm > hi {
+        notes.push(format!(
+            "the waist z0 = {:.3} mm lies outside the scanned range {lo:.3} … {hi:.3} mm: the fit extrapolates; scan across the waist (ISO 11146: planes on both sides)",
+            f.z0_mm
+        ));
+    }
+    let beyond = zs_mm
+        .iter()
+        .filter(|z| (**z - f.z0_mm).abs() > 2.0 * f.rayleigh_mm)
+        .count();
+    if beyond < 5 {
+        notes.push(format!(
+            "ISO 11146 asks for at least 5 planes beyond two Rayleigh lengths of the waist; {beyond} are"
+        ));
+    }
+    if f.m2 < 1.0 {
+        notes.push(format!(
+            "M² = {:.3} is below 1, which no beam has: within the fit's noise only if it is close to 1",
+            f.m2
+        ));
+    }
     if f.planes < 10 {
         notes.push(format!(
             "ISO 11146 asks for at least 10 planes; this caustic has {}",
@@ -89,6 +121,14 @@ fn read_planes(text: &str, shown: &str) -> anyhow::Result<(Vec<CausticPlane>, bo
     };
     let (d, dx, dy) = (col("d_um"), col("dx_um"), col("dy_um"));
     let per_axis = dx.is_some() && dy.is_some();
+    if d.is_some() && (dx.is_some() || dy.is_some()) {
+        bail!(
+            "both a `d_um` column and `dx_um`/`dy_um`: give the mean diameter or the two axes, not both: {shown}"
+        );
+    }
+    if !per_axis && (dx.is_some() || dy.is_some()) {
+        bail!("`dx_um` needs `dy_um` beside it, and `dy_um` needs `dx_um`: {shown}");
+    }
     if d.is_none() && !per_axis {
         bail!(
             "no diameters: a `d_um` column, or `dx_um` and `dy_um` (found: {}): {shown}",
@@ -100,7 +140,10 @@ fn read_planes(text: &str, shown: &str) -> anyhow::Result<(Vec<CausticPlane>, bo
         let line = i + 1;
         let fields: Vec<&str> = row.split(sep).collect();
         let get = |c: usize, name: &str| -> anyhow::Result<f64> {
-            let t = fields.get(c).map_or("", |f| f.trim());
+            // Quoted as the header may be (`"12.5"`).
+            let t = fields
+                .get(c)
+                .map_or("", |f| f.trim().trim_matches('"').trim());
             match t.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
                 _ => bail!("line {line}: {name}: `{t}` is not a finite number: {shown}"),
@@ -140,7 +183,9 @@ fn read_planes(text: &str, shown: &str) -> anyhow::Result<(Vec<CausticPlane>, bo
 /// # Errors
 /// An unreadable file, missing columns, a bad number (with its line), a
 /// caustic without a waist.
-pub fn fit_file(args: &FitCausticArgs) -> anyhow::Result<(CausticFit, Option<CausticAxes>, usize)> {
+pub fn fit_file(
+    args: &FitCausticArgs,
+) -> anyhow::Result<(CausticFit, Option<CausticAxes>, Vec<f64>)> {
     let shown = args.file.display().to_string();
     if !(args.wavelength_nm.is_finite() && args.wavelength_nm > 0.0) {
         bail!(
@@ -163,6 +208,15 @@ pub fn fit_file(args: &FitCausticArgs) -> anyhow::Result<(CausticFit, Option<Cau
     };
     let fit = fit_caustic(&planes, &geo, &noise, args.wavelength_nm, |s| s)
         .map_err(|e| anyhow::anyhow!("{e}: {shown}"))?;
+    // An M² far below 1 is no measurement (diameters in mm, not µm, give
+    // 0.000; a wrong wavelength 0.003): refused, not reported.
+    if fit.m2 < MIN_M2 {
+        bail!(
+            "M² = {:.3} from this caustic, and no beam has M² below 1: are the diameters in µm (D4σ), and is --wavelength-nm {} right? {shown}",
+            fit.m2,
+            args.wavelength_nm
+        );
+    }
     let axes = if per_axis {
         Some(
             fit_caustic_axes(&planes, &geo, &noise, args.wavelength_nm, |s| s)
@@ -171,7 +225,17 @@ pub fn fit_file(args: &FitCausticArgs) -> anyhow::Result<(CausticFit, Option<Cau
     } else {
         None
     };
-    Ok((fit, axes, planes.len()))
+    if let Some(a) = &axes
+        && let Some((name, f)) = [("x", &a.x), ("y", &a.y)]
+            .into_iter()
+            .find(|(_, f)| f.m2 < MIN_M2)
+    {
+        bail!(
+            "M² = {:.3} along {name}, and no beam has M² below 1: are the diameters in µm (D4σ)? {shown}",
+            f.m2
+        );
+    }
+    Ok((fit, axes, planes.iter().map(|p| p.z_mm).collect()))
 }
 
 fn line(name: &str, f: &CausticFit) -> String {
@@ -193,8 +257,9 @@ fn line(name: &str, f: &CausticFit) -> String {
 /// # Errors
 /// As [`fit_file`].
 pub fn run(args: &FitCausticArgs) -> anyhow::Result<()> {
-    let (fit, axes, n) = fit_file(args)?;
-    let notes = iso_notes(&fit);
+    let (fit, axes, zs_mm) = fit_file(args)?;
+    let n = zs_mm.len();
+    let notes = iso_notes(&fit, &zs_mm);
     if args.json {
         let v = json!({
             "file": args.file,

@@ -237,6 +237,13 @@ impl JournalWriter {
     /// The file exists, or the file system fails.
     pub fn create(path: &Path, header: &JournalHeader) -> Result<Self, JournalError> {
         let shown = path.display().to_string();
+        // A journal of 0 bytes holds nothing to recover: a teach that could
+        // not write its header (a full disk). Issue 26: it blocked every
+        // later teach ("a journal already exists") while `recover` said
+        // only "empty". It is replaced; anything longer is never touched.
+        if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file() && m.len() == 0) {
+            let _ = std::fs::remove_file(path);
+        }
         let file = OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -259,7 +266,11 @@ impl JournalWriter {
             path: path.to_owned(),
             locations: 0,
         };
-        w.write(&Record::Header(header.clone()))?;
+        if let Err(e) = w.write(&Record::Header(header.clone())) {
+            // Nothing of this teach is in it: leave no empty journal behind.
+            let _ = std::fs::remove_file(path);
+            return Err(e);
+        }
         // The new directory entry must survive a crash too.
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty())
             && let Ok(d) = File::open(dir)
@@ -457,7 +468,12 @@ pub fn parse(text: &str, shown: &str) -> Result<Recovered, JournalError> {
             Record::End(e) => end = Some(e),
         }
     }
-    let header = header.ok_or_else(|| invalid(1, "no header: the journal is empty".into()))?;
+    let header = header.ok_or_else(|| {
+        invalid(
+            1,
+            "no header: the journal is empty, nothing was taught into it (a teach that could not write, a full disk?); a new teach replaces it".into(),
+        )
+    })?;
     Ok(Recovered {
         header,
         points,
