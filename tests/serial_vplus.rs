@@ -20,7 +20,7 @@ use seampilot::backend::{Cell, DeviceError, ToolKind};
 use seampilot::geometry::Location;
 use seampilot::serial::LinkTimings;
 use seampilot::serial::protocol::{
-    Frame, Incoming, LineReader, MotionOutcome, Request, code, decode_line, encode_line,
+    Frame, Incoming, LineReader, MotionOutcome, ReplyBody, Request, code, decode_line, encode_line,
 };
 use seampilot::sim::vplus::{
     VplusDeviceConfig, VplusPtyCell, shipped_program, spawn_vplus_pty, vplus_pty_cell,
@@ -543,4 +543,60 @@ fn faults_over_the_program_end_clear_with_the_arm_stopped_and_the_journal_intact
     }
     let refused = run_one_over_program(&scenario, FaultKind::Delay, 1).expect_err("not simulated");
     assert!(refused.contains("not simulated"), "{refused}");
+}
+
+impl Bare {
+    /// Send `body` (`SEQ VERB args`) as it is, framed: numbers the PC's own
+    /// encoder would never write.
+    fn send_raw(&mut self, body: &str) {
+        let line = encode_line(body).expect("line");
+        self.port.write_all(&line).expect("write");
+    }
+
+    /// The reply to `seq`: `Ok(body)` or `Err(code)`.
+    fn reply(&mut self, seq: u16) -> Result<String, u16> {
+        self.until(Duration::from_secs(3), |i| match i {
+            Incoming::Reply { seq: s, body } if *s == seq => Some(match body {
+                ReplyBody::Ok(b) => Ok(b.clone()),
+                ReplyBody::Err { code, .. } => Err(*code),
+            }),
+            _ => None,
+        })
+    }
+}
+
+/// Issue 26, case 15: the Rust emulator took `TOOL 1e308 0 0 0 0 0`,
+/// `STREAM -5` and `STREAM 1e9` with `OK`. Both it and the V+ program now
+/// refuse them with `ERR 2` and take the ordinary values.
+#[test]
+fn both_controllers_refuse_a_tool_no_flange_carries_and_a_rate_no_sensor_gives() {
+    let _serial = one_at_a_time();
+    let (_sim, _from, _device, program) = bare_program();
+    let sim = SimCell::new(
+        support::scenarios::paper(NoisePreset::None),
+        TimeMode::Virtual,
+    );
+    let emulator =
+        seampilot::sim::device::spawn_pty(&sim, seampilot::sim::device::DeviceConfig::default())
+            .expect("serves");
+    let emulated = Bare::open(&emulator.port);
+    for (who, mut pc) in [("the V+ program", program), ("the emulator", emulated)] {
+        pc.send(1, &Request::Hello { version: 3 });
+        assert!(pc.reply(1).is_ok(), "{who}: hello");
+        for (seq, body) in [
+            (2, "2 TOOL 1e308 0 0 0 0 0"),
+            (3, "3 TOOL 0 0 250 0 0 400"),
+            (4, "4 STREAM -5"),
+            (5, "5 STREAM 1e9"),
+        ] {
+            pc.send_raw(body);
+            assert_eq!(pc.reply(seq), Err(code::BAD_ARGUMENT), "{who}: {body}");
+        }
+        pc.send_raw("6 TOOL 0 0 250 0 0 0");
+        assert!(pc.reply(6).is_ok(), "{who}: an ordinary tool");
+        pc.send_raw("7 STREAM 100");
+        assert!(pc.reply(7).is_ok(), "{who}: an ordinary rate");
+        pc.send_raw("8 STREAM 0");
+        assert!(pc.reply(8).is_ok(), "{who}: the stream off");
+    }
 }

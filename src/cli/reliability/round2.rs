@@ -214,6 +214,18 @@ pub(super) fn cases() -> Vec<Case> {
             ][..],
         ),
         (
+            "sim-device --fault delay-ms=18446744073709551615",
+            &[
+                "sim-device",
+                "--scenario",
+                "paper",
+                "--fault",
+                "delay-ms=18446744073709551615",
+                "--max-s",
+                "1",
+            ][..],
+        ),
+        (
             "calibrate-tcp --params with plan.max_tilt_deg 1e300",
             &["calibrate-tcp", "--scenario", "paper", "--params", "p.json"][..],
         ),

@@ -78,6 +78,11 @@ pub enum FaultError {
     },
 }
 
+/// The longest line delay or outage a fault may ask for (ms).
+pub const MAX_FAULT_MS: u64 = 60_000;
+/// The latest a timed fault may strike (s): a day.
+pub const MAX_FAULT_AT_S: f64 = 86_400.0;
+
 impl Faults {
     /// Apply one `KIND=VALUE`.
     ///
@@ -101,19 +106,29 @@ impl Faults {
                 .ok_or_else(|| bad("a probability in 0 … 1"))
         };
         let count = || value.parse::<u64>().map_err(|_| bad("a whole number ≥ 0"));
+        // A delay or an outage of 2⁶⁴ ms made the controller silent for
+        // ever with nothing saying why (issue 26): at most a minute, far
+        // beyond every timeout of the PC's driver.
+        let millis = || {
+            value
+                .parse::<u64>()
+                .ok()
+                .filter(|ms| *ms <= MAX_FAULT_MS)
+                .ok_or_else(|| bad("a whole number of milliseconds, 0 … 60000"))
+        };
         let time = || {
             value
                 .parse::<f64>()
                 .ok()
-                .filter(|t| t.is_finite() && *t >= 0.0)
-                .ok_or_else(|| bad("a time ≥ 0 in seconds"))
+                .filter(|t| t.is_finite() && (0.0..=MAX_FAULT_AT_S).contains(t))
+                .ok_or_else(|| bad("a time in seconds, 0 … 86400"))
         };
         match kind {
             "corrupt" => self.corrupt = prob()?,
             "drop" => self.drop = prob()?,
-            "delay-ms" => self.delay_ms = count()?,
+            "delay-ms" => self.delay_ms = millis()?,
             "disconnect-after" => self.disconnect_after = Some(count()?),
-            "outage-ms" => self.outage_ms = count()?,
+            "outage-ms" => self.outage_ms = millis()?,
             "estop-at-s" => self.estop_at_s = Some(time()?),
             "enable-off-at-s" => self.enable_off_at_s = Some(time()?),
             "robot-error-at-s" => self.robot_error_at_s = Some(time()?),

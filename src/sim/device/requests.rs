@@ -159,6 +159,14 @@ impl Ctl {
                         code: code::BUSY,
                         message: "cannot change the tool during a motion".into(),
                     }
+                } else if !tool_in_bounds(&tool) {
+                    // A tool no flange carries (issue 26: `TOOL 1e308 0 0 0
+                    // 0 0` was taken): the importers' bounds, as the V+
+                    // program checks them.
+                    ReplyBody::Err {
+                        code: code::BAD_ARGUMENT,
+                        message: "TOOL beyond 5000 mm or 360 deg".into(),
+                    }
                 } else {
                     match lock(&self.robot).set_tool(&Location::from_array(tool)) {
                         Ok(()) => ok(String::new()),
@@ -216,6 +224,14 @@ impl Ctl {
                 self.halt(code::STOPPED);
                 let _ = lock(&self.robot).stop();
                 ok(String::new())
+            }
+            // A negative rate, or one no sensor gives (`STREAM 1e9`), is
+            // refused; a rate above this controller's is its rate.
+            Request::Stream { rate_hz } if !(0.0..=MAX_STREAM_REQUEST_HZ).contains(&rate_hz) => {
+                ReplyBody::Err {
+                    code: code::BAD_ARGUMENT,
+                    message: "STREAM rate 0 to 10000 Hz".into(),
+                }
             }
             Request::Stream { rate_hz } => {
                 *lock(&self.stream_hz) = rate_hz.clamp(0.0, self.cfg.max_stream_hz);
@@ -343,4 +359,20 @@ pub(super) fn command_loop(
             *lock(&ctl.line.dead_until) = Some(Instant::now() + Duration::from_millis(f.outage_ms));
         }
     }
+}
+
+/// The highest rate a `STREAM` may ask for (Hz): the fastest sensor a
+/// scenario may have (`sensor.rate_hz`, 10 kHz).
+const MAX_STREAM_REQUEST_HZ: f64 = 10_000.0;
+
+/// Whether a `TOOL`'s six numbers are a tool a flange can carry: each
+/// offset within [`MAX_TOOL_OFFSET_MM`](crate::files::import::MAX_TOOL_OFFSET_MM),
+/// each angle within ±360°.
+fn tool_in_bounds(tool: &[f64; 6]) -> bool {
+    tool[..3]
+        .iter()
+        .all(|v| v.abs() <= crate::files::import::MAX_TOOL_OFFSET_MM)
+        && tool[3..]
+            .iter()
+            .all(|a| a.abs() <= crate::files::import::MAX_ANGLE_DEG)
 }
