@@ -189,29 +189,7 @@ fn temp_path_for(path: &Path) -> PathBuf {
 /// [`FileError::Io`] naming `path`; the temporary file is removed and an
 /// existing `path` keeps its previous content.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let shown = path.display().to_string();
-    let io = |source| FileError::Io {
-        action: "writing",
-        path: shown.clone(),
-        source,
-    };
-    let tmp = temp_path_for(path);
-    let result = (|| {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        // Best effort: the temporary may not exist if the create failed.
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    Ok(())
+    through_temporary(path, bytes, |tmp| std::fs::rename(tmp, path))
 }
 
 /// Write `bytes` to a new file at `path`, atomically, never replacing one:
@@ -222,12 +200,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
 /// # Errors
 /// [`FileError::Io`] naming `path`; the temporary file is removed.
 pub fn write_new(path: &Path, bytes: &[u8]) -> Result<bool, FileError> {
-    let shown = path.display().to_string();
-    let io = |source| FileError::Io {
-        action: "writing",
-        path: shown.clone(),
-        source,
-    };
+    through_temporary(path, bytes, |tmp| {
+        let linked = match std::fs::hard_link(tmp, path) {
+            Ok(()) => Ok(true),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+            Err(e) => Err(e),
+        };
+        // The target holds the data now (or never will): the temporary's
+        // name goes either way.
+        let _ = std::fs::remove_file(tmp);
+        linked
+    })
+}
+
+/// `bytes` into a new synced temporary beside `path`, then `finish` on it
+/// (a rename, a link); on any failure the temporary is removed.
+fn through_temporary<T>(
+    path: &Path,
+    bytes: &[u8],
+    finish: impl FnOnce(&Path) -> std::io::Result<T>,
+) -> Result<T, FileError> {
     let tmp = temp_path_for(path);
     let result = (|| {
         let mut f = std::fs::OpenOptions::new()
@@ -237,14 +229,17 @@ pub fn write_new(path: &Path, bytes: &[u8]) -> Result<bool, FileError> {
         f.write_all(bytes)?;
         f.sync_all()?;
         drop(f);
-        match std::fs::hard_link(&tmp, path) {
-            Ok(()) => Ok(true),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
-            Err(e) => Err(e),
-        }
+        finish(&tmp)
     })();
-    let _ = std::fs::remove_file(&tmp);
-    result.map_err(io)
+    result.map_err(|source| {
+        // Best effort: the temporary may not exist if the create failed.
+        let _ = std::fs::remove_file(&tmp);
+        FileError::Io {
+            action: "writing",
+            path: path.display().to_string(),
+            source,
+        }
+    })
 }
 
 #[cfg(test)]
