@@ -112,34 +112,28 @@ pub const NARROWEST_SHARE: f64 = 0.5;
 /// tool): at the edge of reach that left a tilt 1–4 mm out of reach part way
 /// (seed 1, placements 57, 92, 258, 422, 491 of 500). Eq. 3 takes the angle
 /// used: each iteration measures its sets afresh.
-#[allow(clippy::too_many_arguments)] // the set's description, one by one
 fn narrowing(
     cell: &mut Cell,
     ctx: &mut dyn ProcedureContext,
     motion: &mut Motion,
     base: &Location,
-    axis: Axis,
-    method: LMethod,
-    theta_deg: f64,
+    planned: SetSpec,
     measure: &MeasureSettings,
 ) -> Result<RotationSet, ProcedureError> {
-    let mut theta = theta_deg;
+    let mut spec = planned;
     loop {
-        let spec = SetSpec {
-            axis,
-            method,
-            theta_deg: theta,
-        };
         match rotation_set(cell, ctx, motion, base, spec, measure) {
             Err(e)
                 if pose_out_of_reach(&e)
-                    && theta - NARROW_STEP_DEG >= NARROWEST_SHARE * theta_deg - 1e-9 =>
+                    && spec.theta_deg - NARROW_STEP_DEG
+                        >= NARROWEST_SHARE * planned.theta_deg - 1e-9 =>
             {
-                theta -= NARROW_STEP_DEG;
+                spec.theta_deg -= NARROW_STEP_DEG;
                 ctx.emit(ProcedureEvent::Log {
                     message: format!(
-                        "rotations about {}A narrowed to ±{theta:.0}° in this iteration: {e}",
-                        axis.name()
+                        "rotations about {}A narrowed to ±{:.0}° in this iteration: {e}",
+                        spec.axis.name(),
+                        spec.theta_deg
                     ),
                 });
                 motion.resync(cell)?;
@@ -196,16 +190,12 @@ pub fn run(
                     method.name()
                 ),
             });
-            done.push(narrowing(
-                cell,
-                ctx,
-                motion,
-                &base,
+            let spec = SetSpec {
                 axis,
                 method,
-                s.theta_deg[axis.index()],
-                &s.measure,
-            )?);
+                theta_deg: s.theta_deg[axis.index()],
+            };
+            done.push(narrowing(cell, ctx, motion, &base, spec, &s.measure)?);
         }
         motion.move_to(cell, ctx, &base, "the centred pose")?;
         let v_mm: [f64; 3] = std::array::from_fn(|i| {
